@@ -507,7 +507,7 @@ def build_parser():
     p.add_argument("--periods", type=_count, default=100, metavar="N", help="periods kept (default 100)")
     p.add_argument("--x0", metavar="X,V", help="initial state at t = 0 (default zero); write --x0=-1,0 for negatives")
     p.add_argument("--method", choices=["rk4", "cvodes", "scipy"], default="rk4", help="integrator (default rk4)")
-    p.add_argument("--steps", type=_count, default=256, metavar="N", help="rk4 steps per period (default 256)")
+    p.add_argument("--steps", type=_count, default=512, metavar="N", help="rk4 steps per period (default 512)")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("report", help="run the main analyses and write an HTML report")
@@ -526,7 +526,7 @@ def build_parser():
                    help="initial state (default zero); repeat for several; write --x0=-1,0 for negatives")
     p.add_argument("--transient", type=_count, default=300, metavar="N", help="periods discarded per value (default 300)")
     p.add_argument("--periods", type=_count, default=100, metavar="M", help="periods kept per value (default 100)")
-    p.add_argument("--steps", type=_count, default=64, metavar="N", help="rk4 steps per period (default 64)")
+    p.add_argument("--steps", type=_count, default=128, metavar="N", help="rk4 steps per period (default 128)")
     p.add_argument("--workers", type=_count, default=None, metavar="K", help="local threads (default: every core)")
     p.add_argument("--scheduler", metavar="ADDR", help="run on a dask.distributed cluster (tcp://HOST:PORT)")
     p.add_argument("--seed", type=_count, default=None, metavar="S",

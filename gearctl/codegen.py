@@ -51,34 +51,50 @@ def _warn_once(msg):
         warnings.warn(msg, RuntimeWarning, stacklevel=3)
 
 
-def compiled(*functions):
-    """Compiled versions of ``functions`` (one C file, one library), or the inputs unchanged.
-
-    Returns a single Function for one argument, else a tuple in the same order.
-    """
+def shared_library(source, prefix="gearctl", flags=()):
+    """Path of the shared library built from the C ``source`` (cached on disk by its hash), or ``None``
+    without a compiler or when the build fails (with one warning). ``flags`` are added to the defaults."""
     cc = compiler()
     if cc is None:
-        return functions[0] if len(functions) == 1 else functions
+        return None
+    flags = ["-O1" if len(source) > _LARGE else "-O2", *_FLAGS, *flags]
+    key = hashlib.sha256((source + " ".join(flags) + ca.__version__).encode()).hexdigest()[:24]
+    lib = cache_dir() / f"{prefix}_{key}.so"
+    if lib.exists():
+        return lib
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        c_file = Path(tmp, f"{prefix}.c")
+        c_file.write_text(source)
+        part = lib.with_name(f"{lib.name}.{os.getpid()}.part")
+        proc = subprocess.run([cc, *flags, "-o", str(part), str(c_file), "-lm"], capture_output=True, text=True)
+        if proc.returncode != 0:
+            _warn_once(f"gearctl: compiling with {cc} failed, using CasADi's virtual machine: "
+                       f"{proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else proc.returncode}")
+            part.unlink(missing_ok=True)
+            return None
+        os.replace(part, lib)
+    return lib
+
+
+def generated_source(*functions):
+    """The C source CasADi generates for ``functions`` (one file, no header)."""
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator("gearctl_gen.c", {"with_header": False})
         for f in functions:
             gen.add(f)
         gen.generate(tmp + os.sep)
-        source = Path(tmp, "gearctl_gen.c").read_text()
-        flags = ["-O1" if len(source) > _LARGE else "-O2", *_FLAGS]
-        key = hashlib.sha256((source + " ".join(flags) + ca.__version__).encode()).hexdigest()[:24]
-        lib = cache_dir() / f"gearctl_{key}.so"
-        if not lib.exists():
-            lib.parent.mkdir(parents=True, exist_ok=True)
-            part = lib.with_name(f"{lib.name}.{os.getpid()}.part")
-            proc = subprocess.run([cc, *flags, "-o", str(part), str(Path(tmp, "gearctl_gen.c"))],
-                                  capture_output=True, text=True)
-            if proc.returncode != 0:
-                _warn_once(f"gearctl: compiling with {cc} failed, using CasADi's virtual machine: "
-                           f"{proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else proc.returncode}")
-                part.unlink(missing_ok=True)
-                return functions[0] if len(functions) == 1 else functions
-            os.replace(part, lib)
+        return Path(tmp, "gearctl_gen.c").read_text()
+
+
+def compiled(*functions):
+    """Compiled versions of ``functions`` (one C file, one library), or the inputs unchanged.
+
+    Returns a single Function for one argument, else a tuple in the same order.
+    """
+    lib = shared_library(generated_source(*functions)) if compiler() else None
+    if lib is None:
+        return functions[0] if len(functions) == 1 else functions
     out = tuple(ca.external(f.name(), str(lib)) for f in functions)
     return out[0] if len(out) == 1 else out
 

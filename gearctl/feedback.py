@@ -87,29 +87,15 @@ _GAIN_MEANING = {"dlqr": "the input weight R", "periodic-lqr": "the input weight
 
 
 # -- the linearised map with inputs ----------------------------------------------------------------------------
-@lru_cache(maxsize=16)
 def _hold_map(model, steps_per_period, holds):
-    r"""Compiled maps of one hold (``steps_per_period/holds`` step-aligned RK4 steps from step ``k0``)::
-
-        end  (x, k0, p, u) -> xe        sens (x, k0, p, u) -> (xe, G, Gp, Gu)
-
-    built on the public ``step`` of :func:`gearctl.simulation.period_map` (AD through the steps).
-    """
-    from gearctl.codegen import compiled
-    from gearctl.simulation import period_map
+    r"""The maps of one hold (``steps_per_period/holds`` steps of the engine from step ``k0``), with their
+    Jacobians (:class:`gearctl.engine.Segments`)."""
+    from gearctl.engine import Segments
 
     if isinstance(holds, bool) or not isinstance(holds, (int, np.integer)) or holds < 1 or steps_per_period % holds:
         raise InputError(f"holds: expected a whole number >= 1 dividing steps_per_period ({steps_per_period}), "
                          f"got {holds!r}")
-    pm = period_map(model, steps_per_period, math.gcd(steps_per_period, 64))
-    n, length = len(model.states), steps_per_period // holds
-    X, K0 = ca.MX.sym("x", n), ca.MX.sym("k0")
-    P, U = ca.MX.sym("p", len(model.parameters)), ca.MX.sym("u", len(model.inputs))
-    xe = pm.step.mapaccum("hold_steps", length)(ca.vertcat(X, 0), K0 + ca.DM(np.arange(length)).T, P, U)[:n, -1]
-    args, names = [X, K0, P, U], ["x", "k0", "p", "u"]
-    return compiled(ca.Function("hold_end", args, [xe], names, ["xe"]),
-                    ca.Function("hold_sens", args, [xe, ca.jacobian(xe, X), ca.jacobian(xe, P), ca.jacobian(xe, U)],
-                                names, ["xe", "G", "Gp", "Gu"]))
+    return Segments(model, steps_per_period, steps_per_period // holds)
 
 
 @dataclass(frozen=True)
@@ -160,7 +146,7 @@ def _actuation_index(model, actuation):
 
 def _hold_jacobians(model, p, xs, holds, multiple, steps, actuation, a=None):
     """Run the hold maps from ``xs`` (held actuation ``a[j]``, default 0): states, G_j, B_j."""
-    _, seg = _hold_map(model, steps, holds)
+    seg = _hold_map(model, steps, holds)
     idx = _actuation_index(model, actuation)
     M = holds * multiple
     L = steps // holds
@@ -168,7 +154,7 @@ def _hold_jacobians(model, p, xs, holds, multiple, steps, actuation, a=None):
     for j in range(M):
         aj = 0.0 if a is None else float(a[j])
         pj, uj = _actuated(p, idx, aj)
-        xe, Gj, Gp, Gu = seg(X[-1], (j % holds) * L, pj, uj)
+        xe, Gj, Gp, Gu = seg.sens(X[-1], (j % holds) * L, pj, uj)
         X.append(np.array(xe).ravel())
         G.append(np.array(Gj))
         B.append(np.array(Gu).ravel() if idx is None else np.array(Gp)[:, idx])
@@ -188,8 +174,8 @@ def linearise(model, orbit, *, holds=1, actuation="u", steps_per_period=256):
     r"""The :class:`LinearisedMap` of ``orbit`` for an actuation held over ``holds`` sub-intervals per period.
 
     ``actuation`` is ``"u"`` (the model's input, a correction force) or a parameter name (OGY).
-    The hold maps are the step-aligned RK4 steps with their AD Jacobians
-    (:func:`gearctl.simulation.period_map`), so :math:`\Phi` equals the orbit's monodromy.
+    The hold maps are the engine's steps with their tangents (:class:`gearctl.engine.Segments`), so
+    :math:`\Phi` equals the orbit's monodromy.
     """
     p = model.parameter_values(orbit.params)
     X, G, B = _hold_jacobians(model, p, orbit.state0, holds, orbit.multiple, steps_per_period, actuation)
@@ -242,13 +228,12 @@ def run_loop(model, p, law, x0, periods, steps_per_period=256, P=None):
     (C x periods M).
     """
     lin = law.lin
-    seg, _ = _hold_map(model, steps_per_period, lin.holds)
+    seg = _hold_map(model, steps_per_period, lin.holds)
     idx = _actuation_index(model, lin.actuation)
     M, L = lin.G.shape[0], steps_per_period // lin.holds
     X0 = np.asarray(x0, float)
     X0 = X0[:, None] if X0.ndim == 1 else X0
     n, C = X0.shape
-    segC = seg.map(C)
     xs = [X0]
     history = [X0 - lin.x_ref[:, :1]] * (law.lag + 1)
     A = np.zeros((C, periods * M))
@@ -264,7 +249,7 @@ def run_loop(model, p, law, x0, periods, steps_per_period=256, P=None):
             else:
                 pc, uc = np.repeat(pk[:, None], C, 1), np.zeros((1, C))
                 pc[idx] += a
-            xe = np.array(segC(xs[-1], (j % lin.holds) * L, pc, uc))
+            xe, = seg.end(xs[-1], (j % lin.holds) * L, pc, uc)
             if not np.all(np.isfinite(xe)):
                 xe = np.where(np.isfinite(xe), xe, 1e6)
             xs.append(np.clip(xe, -1e6, 1e6))

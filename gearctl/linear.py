@@ -62,8 +62,8 @@ bracketed on the chart grid and located by Brent's method.
 Witnesses (``method`` of :func:`stability_chart`):
 
 ``"floquet"``
-    Multipliers of the monodromy of the step-aligned RK4 period map (:func:`monodromy`: n + 1 period maps,
-    :func:`gearctl.simulation.period_map`); unstable when :math:`\max|\rho| > 1 + 10^{-6}`;
+    Multipliers of the monodromy from the engine's tangent over one period (:func:`monodromy`,
+    :func:`gearctl.engine.engine`); unstable when :math:`\max|\rho| > 1 + 10^{-6}`;
     borders located by Brent's method on :math:`\det(I \mp M)` inside each bracket.
 ``"hill"``
     Hill's method: eigenvalues :math:`\lambda` of :math:`\mathcal T(\hat A) - D_0` are the
@@ -605,27 +605,18 @@ def _implicit_functions(model, P, x_ref, N, K):
 def monodromy(model, P, steps=256, x0=None):
     r"""Monodromy matrices :math:`M` (count, n, n) at the parameter vectors ``P`` (count, n_p).
 
-    For a linear model the step-aligned RK4 period map is affine, :math:`x_T = M x_0 + c`, so
-    :math:`M e_i = x_T(x_0 + e_i) - x_T(x_0)` exactly (up to rounding): n + 1 period maps per
-    point in one mapped call, 3--4x cheaper than the AD ``period_map(...).sensitivity``
-    (which ``tests/test_linear.py`` checks it against). Start ``x0`` (default zero) off the
-    switching surfaces of a degenerate dead zone (:func:`linear_state`).
+    One period of the engine with its tangent (:func:`gearctl.engine.engine`) per point, all points
+    as lanes of one call; exact at the jumps of a rectangular or exact parabolic stiffness, which the
+    engine steps to. Start ``x0`` (default zero) off the switching surfaces of a degenerate dead zone
+    (:func:`linear_state`).
     """
-    from gearctl.simulation import period_map
+    from gearctl.engine import engine
 
     P = np.atleast_2d(np.asarray(P, float))
     n, count = len(model.states), P.shape[0]
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, float)
-    X = x0[:, None] + np.hstack([np.zeros((n, 1)), np.eye(n)])      # x0, x0 + e_1 .. x0 + e_n
-    period = _mapped(period_map(model, steps, math.gcd(int(steps), 64)).period, count * (n + 1))
-    xT = np.array(period(np.tile(X, count), np.repeat(P.T, n + 1, axis=1),
-                         np.zeros((len(model.inputs), count * (n + 1))))[0]).reshape(n, count, n + 1)
-    return (xT[:, :, 1:] - xT[:, :, :1]).transpose(1, 0, 2)
-
-
-@lru_cache(maxsize=8)
-def _mapped(f, count):
-    return f.map(count)
+    run = engine(model).run(np.tile(x0, (count, 1)), P, steps_per_period=int(steps), count=int(steps), tangent="x")
+    return run.tangent
 
 
 def sorted_multipliers(M):

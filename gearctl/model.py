@@ -90,7 +90,11 @@ class Symbols:
             + [self.input[i] for i in range(len(inputs))]
         self.scope = dict(zip(names, values), t=self.t)
         self._backlash, self._sharpness = backlash, sharpness
-        self.switches = []
+        self.switches = []      # the state switching functions g_i of the dead zones, each once
+        self.frozen = False     # building the mode-frozen field (see Model.symbolic)
+        self.sides = []         # frozen: the symbol sigma_i whose sign selects the side of g_i
+        self.t_mode = ca.SX.sym("t_m")  # frozen: the time at which jumps in time are selected
+        self.jumps = []         # (rate, phase at t = 0, jump phases / 2 pi) of the waveforms that jump in time
 
     def __getattr__(self, name):
         try:
@@ -105,9 +109,34 @@ class Symbols:
         return waveforms.deadzone_smooth(d, b, self._sharpness)
 
     def deadzone(self, d, b):
-        """The exact dead zone, its switching functions recorded."""
-        self.switches += [d - b, d + b]
+        """The exact dead zone (its switching functions are recorded while the model is built)."""
         return waveforms.deadzone(d, b)
+
+    def switch(self, g):
+        r"""Record the state switching function ``g`` (once); return the expression whose sign selects the
+        side: ``g`` itself, or in the mode-frozen field the symbol :math:`\sigma_i`."""
+        g = ca.SX(g)
+        for i, known in enumerate(self.switches):
+            if ca.is_equal(g, known, 64):
+                break
+        else:
+            i = len(self.switches)
+            self.switches.append(g)
+            self.sides.append(ca.SX.sym(f"sigma_{i}"))
+        return self.sides[i] if self.frozen else g
+
+    def jump_phase(self, theta, phases):
+        r"""Record a waveform of the phase :math:`\theta(t)` that jumps where :math:`\theta/2\pi` is an
+        integer plus one of ``phases``; return the phase at which its pieces are selected: :math:`\theta`,
+        or in the mode-frozen field :math:`\theta(t_m)`. :math:`\theta` must be linear in time and free of
+        the states and inputs, so that the jump instants are known in advance."""
+        theta = ca.SX(theta)
+        rate = ca.jacobian(theta, self.t)
+        if ca.depends_on(theta, ca.vertcat(self.state, self.input)) or ca.depends_on(rate, self.t):
+            raise InputError("a waveform that jumps in time needs a phase linear in t and free of the states "
+                             "and inputs (e.g. Omega*t)")
+        self.jumps += [(rate, ca.substitute(theta, self.t, 0), ca.SX(q)) for q in phases]
+        return ca.substitute(theta, self.t, self.t_mode) if self.frozen else theta
 
     def ddt(self, expr):
         """Partial derivative of ``expr`` in time (for the error rate e'(t))."""
@@ -122,7 +151,8 @@ class Symbols:
         return function
 
 
-RESERVED = {"t", "pi", "state", "param", "input", "scope", "switches", "backlash", "deadzone", "ddt",
+RESERVED = {"t", "pi", "state", "param", "input", "scope", "switches", "backlash", "deadzone", "ddt", "frozen",
+            "sides", "t_mode", "jumps", "switch", "jump_phase", "frozen_rhs_expr", "jump_expr",
             "rhs_expr", "output_expr", "period_expr", "switch_expr", "switch_rate_expr", "switch_accel_expr",
             "signal_exprs"}
 
@@ -263,7 +293,8 @@ class Model:
         """The :class:`Symbols` with ``xdot``, ``y`` and ``T`` expressions attached."""
         s = Symbols(self.states, self.parameters, self.inputs, self.backlash, self.sharpness)
         where = f"model {self.name}"
-        xdot = list(self.rhs(s))
+        with waveforms.recording(s):
+            xdot = list(self.rhs(s))
         if len(xdot) != len(self.states):
             raise InputError(f"{where}: {len(xdot)} equations for {len(self.states)} states")
         xdot = [ca.SX(e) for e in xdot]
@@ -278,12 +309,20 @@ class Model:
             raise InputError(f"{where}: the period may depend on the parameters only")
         if ca.depends_on(s.output_expr, s.input):
             raise InputError(f"{where}: the output may not depend on the inputs")
-        unique = []
-        for e in map(ca.SX, s.switches):  # the same dead zone written twice switches once
-            if not any(ca.is_equal(e, f, 64) for f in unique):
-                unique.append(e)
-        g = ca.vertcat(*unique) if unique else ca.SX(0, 1)
+        # The mode-frozen field: the same equations with each dead zone's side given by sigma_i and each
+        # jump in time selected at t_m. Inside one smooth piece it is smooth; with sigma = g, t_m = t it
+        # is the field above. The engine (gearctl.engine) integrates it piece by piece.
+        n_switch, n_jumps = len(s.switches), len(s.jumps)
+        s.frozen, s.jumps = True, []
+        with waveforms.recording(s):
+            s.frozen_rhs_expr = ca.vertcat(*[ca.SX(e) for e in self.rhs(s)])
+        s.frozen = False
+        if len(s.switches) != n_switch or len(s.jumps) != n_jumps:
+            raise InputError(f"{where}: the equations build different dead zones on a second evaluation")
+        g = ca.vertcat(*s.switches) if s.switches else ca.SX(0, 1)
         s.switch_expr = g
+        s.jump_expr = ca.horzcat(*[ca.vertcat(*j) for j in s.jumps]) if s.jumps else ca.SX(3, 0)
+
         def rate(e):  # total time derivative along the flow
             return ca.jacobian(e, s.t) + ca.mtimes(ca.jacobian(e, s.state), s.rhs_expr) if s.switches else e
 

@@ -12,13 +12,12 @@ unknown period: the stroboscopic map is the Poincare map, and the monodromy
 One entry function, :func:`find_orbit`, with the method as an object:
 
 :class:`Shooting` ``(segments=1, steps_per_period=256)``
-    Single or multiple shooting on the step-aligned RK4 map of
-    :mod:`gearctl.simulation` (each step split at the predicted contact/separation
-    instant). Each segment's end state and its exact derivatives with respect to the
-    start state, the parameters and the inputs come from algorithmic
-    differentiation through the steps, compiled to C. For the continuous dead-zone
-    field the saltation matrix at a switching is the identity, so these
-    derivatives are the monodromy of the true flow up to the integration error.
+    Single or multiple shooting on the engine's RK4 (:mod:`gearctl.engine`: each step split
+    exactly at the contact/separation instants and at the jumps of the stiffness in time).
+    Each segment's end state and its derivatives with respect to the start state, the
+    parameters and the inputs come from the tangent carried through the same steps. For
+    the continuous dead-zone field the saltation matrix at a switching is the identity, so
+    these derivatives are the monodromy of the true flow up to the integration error.
 :class:`Collocation` ``(intervals=60, degree=4, points="legendre", split_at_switches=True)``
     Orthogonal collocation of degree ``d`` on ``intervals`` mesh intervals over
     :math:`[0, nT]`, the interpolating polynomial through the interval's start and
@@ -61,10 +60,11 @@ from functools import lru_cache
 
 import casadi as ca
 import numpy as np
-from gearctl.codegen import buffered, compiled
+from gearctl.codegen import buffered
+from gearctl.engine import Segments
 from gearctl.errors import InputError, NumericalError
 from gearctl.floquet import floquet
-from gearctl.simulation import period_map, simulate
+from gearctl.simulation import simulate
 
 METHODS = ("shooting", "collocation")
 
@@ -171,51 +171,6 @@ class Shooting:
         return disc, starts.T.ravel()
 
 
-@lru_cache(maxsize=16)
-def _shooting_segment(model, steps_per_period, length, count):
-    r"""Compiled Functions of one shooting segment of ``length`` RK4 steps from step ``k0``, mapped over
-    ``count`` segments::
-
-        end  (x, k0, p, u) -> xe                 jac  (x, k0, p, u) -> (xe, G)
-        sens (x, k0, p, u) -> (xe, G, Gp, Gu)    path (x, k0, p, u) -> X (the state after each step)
-
-    The derivatives are the exact ones of the discrete map, propagated step by step with it: the
-    step's Jacobians :math:`A_k = \partial x_{k+1}/\partial x_k`, :math:`B_k = \partial
-    x_{k+1}/\partial(p, u)` (SX, in the step's own code) give :math:`S_{k+1} = A_k S_k + [0, B_k]`
-    from :math:`S_0 = [I, 0]`. This is 2.5x (G) to 4x (G, Gp, Gu) faster than reverse/forward AD through
-    the ``mapaccum`` loop (measured on wang2017, 256 steps), with the same numbers.
-    """
-    pm = period_map(model, steps_per_period, math.gcd(steps_per_period, 64))
-    n, n_p, n_u = len(model.states), len(model.parameters), len(model.inputs)
-    x, k = ca.SX.sym("x", n), ca.SX.sym("k")
-    p, u = ca.SX.sym("p", n_p), ca.SX.sym("u", n_u)
-    x1 = pm.step(ca.vertcat(x, 0), k, p, u)[:n]  # the quadrature (last component) does not act on x
-    A, B = ca.jacobian(x1, x), ca.jacobian(x1, ca.vertcat(p, u))
-    X, K0 = ca.MX.sym("x", n), ca.MX.sym("k0")
-    P, U = ca.MX.sym("p", n_p), ca.MX.sym("u", n_u)
-    ks = K0 + ca.DM(np.arange(length)).T
-
-    def tangent(cols):
-        """States and the first n + cols columns of S after each step."""
-        S = ca.SX.sym("S", n, n + cols)
-        S1 = A @ S + ca.horzcat(ca.SX(n, n), B[:, :cols])
-        step = ca.Function("tangent_step", [ca.vertcat(x, ca.vec(S)), k, p, u], [ca.vertcat(x1, ca.vec(S1))])
-        S0 = ca.horzcat(ca.DM.eye(n), ca.DM(n, cols))
-        Z = step.mapaccum("tangent_steps", length)(ca.vertcat(X, ca.vec(S0)), ks, P, U)[:, -1]
-        return Z[:n], ca.reshape(Z[n:], n, n + cols)
-
-    path = pm.step.mapaccum("segment_steps", length)(ca.vertcat(X, 0), ks, P, U)[:n, :]
-    xe, G = tangent(0)
-    _, S = tangent(n_p + n_u)
-    args, names = [X, K0, P, U], ["x", "k0", "p", "u"]
-    functions = compiled(ca.Function("segment_end", args, [path[:, -1]], names, ["xe"]),
-                         ca.Function("segment_jac", args, [xe, G], names, ["xe", "G"]),
-                         ca.Function("segment_sens", args, [xe, S[:, :n], S[:, n:n + n_p], S[:, n + n_p:]], names,
-                                     ["xe", "G", "Gp", "Gu"]),
-                         ca.Function("segment_path", args, [path], names, ["X"]))
-    return tuple(f if count == 1 else f.map(count) for f in functions)
-
-
 class ShootingProblem(Discretisation):
     r"""Multiple shooting: unknowns :math:`w = (s_0, \dots, s_{m-1})`, the states at the segment starts;
     residual :math:`r_j = \varphi_j(s_j) - s_{j+1}` (:math:`s_m = s_0`), :math:`m` = segments x multiple.
@@ -227,8 +182,8 @@ class ShootingProblem(Discretisation):
         self.length = steps_per_period // segments
         self.steps_per_period = steps_per_period
         self.options = {"segments": segments, "steps_per_period": steps_per_period}
-        self._end, self._jac, self._sens, self._path = (
-            buffered(f) for f in _shooting_segment(model, steps_per_period, self.length, self.m))
+        seg = Segments(model, steps_per_period, self.length)
+        self._end, self._jac, self._sens, self._path = seg.end, seg.jac, seg.sens, seg.path
         self._last = {}
         self._k0 = (np.arange(self.m) % segments) * self.length
         self._shift = np.kron(np.eye(self.m, k=1) + np.eye(self.m, k=1 - self.m), np.eye(self.n))

@@ -3,11 +3,10 @@ r"""Simulation over many excitation periods: stroboscopic samples, time series, 
 One entry function, :func:`simulate`, and three integrators behind it:
 
 ``"rk4"`` (default)
-    Classical fixed-step Runge--Kutta compiled from the symbolic model into one
-    CasADi Function per excitation period (:class:`PeriodMap`), repeated with
-    ``mapaccum``: no Python in the inner loop, and the same Function serves the
-    sweeps. Since the forcing is :math:`T`-periodic, the map of one period is the
-    same for every period, evaluated in the local time :math:`t - kT`.
+    Classical fixed-step Runge--Kutta in the compiled engine (:mod:`gearctl.engine`), which
+    every other algorithm uses too: steps of :math:`h = T/N` in the local time :math:`t - kT`
+    of each period (the forcing is :math:`T`-periodic), split exactly at the contacts,
+    separations and jumps of the stiffness, so the order stays 4.
 ``"cvodes"``
     CasADi's adaptive SUNDIALS integrator at tolerances ``rtol``/``atol``.
 ``"scipy"``
@@ -15,11 +14,9 @@ One entry function, :func:`simulate`, and three integrators behind it:
     reference the others are checked against.
 
 The dead zone makes :math:`\dot x = f` only piecewise smooth (its Jacobian jumps
-when the teeth separate or touch). The state and the field stay continuous, so
-the solution is :math:`C^2` in the DTE and a fixed-step scheme loses order at
-the switching steps only: measured on ``wang2017`` at its default point
-(``studies/integrator_accuracy.py``), the RK4 error falls like :math:`h^{3}`--:math:`h^{4}`
-and is below :math:`10^{-9}` at the default 1024 steps per period.
+when the teeth separate or touch). A fixed-step scheme that steps across a switching
+loses order there; the engine steps to it instead, so the RK4 error falls like
+:math:`h^4` (``studies/integrator_accuracy.py`` measures it on ``wang2017``).
 
 The RMS is :math:`\sqrt{\frac{1}{MT}\int y^2\,dt}` over the kept periods,
 integrated as a quadrature alongside the state (exact to the integrator's
@@ -29,12 +26,11 @@ accuracy, not a sum over samples).
 import math
 import time
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
 
 import casadi as ca
 import numpy as np
 
-from gearctl.codegen import compiled
+from gearctl.engine import engine
 from gearctl.errors import InputError, NumericalError
 
 METHODS = ("rk4", "cvodes", "scipy")
@@ -99,139 +95,6 @@ class SimulationResult:
         }
 
 
-def rk4_step(f, t, x, h):
-    """One classical Runge--Kutta step of :math:`\\dot x = f(t, x)` (f works on symbols)."""
-    k1 = f(t, x)
-    k2 = f(t + h / 2, x + h / 2 * k1)
-    k3 = f(t + h / 2, x + h / 2 * k2)
-    k4 = f(t + h, x + h * k3)
-    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-
-def first_root(c, b, a):
-    """Smallest root in (0, 1) of ``a s^2 + b s + c`` per element, or 2 where there is none.
-
-    Uses the cancellation-free form ``q = -(b + sign(b) sqrt(b^2 - 4ac))/2``,
-    roots ``q/a`` and ``c/q``; works on CasADi symbols.
-    """
-    disc = b**2 - 4 * a * c
-    # fmax(., tiny): keeps the derivative of sqrt finite where there is no real root (0 * inf = NaN)
-    q = -0.5 * (b + ca.if_else(b >= 0, 1, -1) * ca.sqrt(ca.fmax(disc, 1e-300)))
-    r1 = ca.if_else(ca.fabs(a) > 0, q / ca.if_else(ca.fabs(a) > 0, a, 1), 2)
-    r2 = ca.if_else(ca.fabs(q) > 0, c / ca.if_else(ca.fabs(q) > 0, q, 1), 2)
-
-    def inside(r):
-        return ca.if_else((r > 0) * (r < 1) * (disc >= 0), r, 2)
-
-    return ca.fmin(inside(r1), inside(r2))
-
-
-def aligned_rk4_step(f, g, t, x, h):
-    r"""An RK4 step of length ``h`` split in two at the predicted zero of a switching function.
-
-    ``g(t, x) -> (g, dg/dt, d2g/dt2)`` gives the switching functions and their rates
-    along the flow. The first zero inside the step is predicted from the
-    second-order Taylor polynomial :math:`g + s h\dot g + \tfrac12 s^2h^2\ddot g`,
-    and the step is taken as two RK4 sub-steps split there (at the middle when no
-    zero is predicted). The kink then lies :math:`O(h^3)` from a sub-step end,
-    so its error is far below the :math:`O(h^3)` of a step across it. Works on
-    CasADi symbols (no branching).
-    """
-    g0, g1, g2 = g(t, x)
-    theta = 0.5
-    if g0.numel():
-        first = ca.mmin(first_root(g0, h * g1, 0.5 * h**2 * g2))
-        theta = ca.if_else(first < 1, first, 0.5)
-    x1 = rk4_step(f, t, x, theta * h)
-    return rk4_step(f, t + theta * h, x1, (1 - theta) * h)
-
-
-class PeriodMap:
-    r"""The fixed-step map over one excitation period, as CasADi Functions.
-
-    ``step (z, k, p, u) -> z1`` is one :func:`aligned_rk4_step` of length
-    :math:`h = T/N` from :math:`t = kh` on the state augmented with the quadrature
-    :math:`\int y^2 dt` (:math:`z = (x, q)`). ``period (x, p, u) -> (xT, q)`` applies
-    it N = ``steps_per_period`` times (a ``mapaccum`` loop, not an unrolled graph);
-    ``sampled (x, p, u) -> (X, Q)`` also returns the states at the
-    ``samples_per_period`` sample times (X: n x samples) and the quadrature up to each.
-    ``sensitivity (x, p, u) -> (xT, M, dxT_dp, dxT_du)`` adds the exact derivatives of the
-    discrete period map by algorithmic differentiation through the steps: ``M`` is the
-    monodromy matrix :math:`\partial x(T)/\partial x(0)` (for the continuous dead-zone field
-    the saltation matrix at a switching is the identity, so no jump terms arise), and
-    ``dxT_dp``, ``dxT_du`` the parameter and input sensitivities.
-    With ``compile`` (default: when a C compiler is there) each is generated as C on
-    first use and loaded from the disk cache (:mod:`gearctl.codegen`).
-
-    Build through :func:`period_map` (cached per model and resolution).
-    """
-
-    def __init__(self, model, steps_per_period, samples_per_period, compile=None):
-        if steps_per_period % samples_per_period:
-            raise InputError(f"steps_per_period ({steps_per_period}) must be a multiple of "
-                             f"samples_per_period ({samples_per_period})")
-        self.model = model
-        self.steps_per_period, self.samples_per_period = steps_per_period, samples_per_period
-        s, f = model.symbolic, model.functions
-        n = len(model.states)
-        z, k, p, u = ca.SX.sym("z", n + 1), ca.SX.sym("k"), s.param, s.input
-        h = f.period(p) / steps_per_period
-
-        def aug(t, z):
-            return ca.vertcat(f.rhs(t, z[:n], p, u), f.output(t, z[:n], p) ** 2)
-
-        def switching(t, z):
-            return f.switches(t, z[:n], p, u)
-
-        self.step = ca.Function("step", [z, k, p, u], [aligned_rk4_step(aug, switching, k * h, z, h)],
-                                ["z", "k", "p", "u"], ["z1"])
-        loop = self.step.mapaccum("steps", steps_per_period, [0], [0])
-        X, P, U = ca.MX.sym("x", n), ca.MX.sym("p", p.numel()), ca.MX.sym("u", u.numel())
-        Z = loop(ca.vertcat(X, 0), ca.DM(np.arange(steps_per_period)).T, P, U)
-        m = steps_per_period // samples_per_period
-        picked = Z[:, m - 1::m]
-        xT = Z[:n, -1]
-        period = ca.Function("period", [X, P, U], [xT, Z[n, -1]], ["x", "p", "u"], ["xT", "q"])
-        sampled = ca.Function("sampled", [X, P, U], [picked[:n, :], picked[n, :]], ["x", "p", "u"], ["X", "Q"])
-        sensitivity = ca.Function("sensitivity", [X, P, U],
-                                  [xT, ca.jacobian(xT, X), ca.jacobian(xT, P), ca.jacobian(xT, U)],
-                                  ["x", "p", "u"], ["xT", "M", "dxT_dp", "dxT_du"])
-        self._virtual = {"period": period, "sampled": sampled, "sensitivity": sensitivity}
-        self._compile = compile if compile is not None else True
-
-    def _function(self, name):
-        f = self._virtual[name]
-        return compiled(f) if self._compile else f
-
-    @cached_property
-    def period(self):
-        return self._function("period")
-
-    @cached_property
-    def sampled(self):
-        return self._function("sampled")
-
-    @cached_property
-    def sensitivity(self):
-        return self._function("sensitivity")
-
-    @lru_cache(maxsize=16)
-    def repeated(self, periods):
-        """``(x, p, u) -> (X_k, q_k)``: the period map applied ``periods`` times."""
-        return self.period.mapaccum("repeated", periods)
-
-    @lru_cache(maxsize=16)
-    def repeated_sampled(self, periods):
-        """``(x, p, u) -> (X, Q)`` over ``periods`` periods, every sample kept."""
-        return self.sampled.mapaccum("repeated_sampled", periods)
-
-
-@lru_cache(maxsize=32)
-def period_map(model, steps_per_period=256, samples_per_period=64, compile=None):
-    """The cached :class:`PeriodMap` of ``model`` at this resolution."""
-    return PeriodMap(model, int(steps_per_period), int(samples_per_period), compile)
-
-
 def _check_int(name, value, low):
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
         raise InputError(f"{name}: expected a whole number >= {low}, got {value!r}")
@@ -249,7 +112,7 @@ def _finite(arr, what, model):
 
 
 def simulate(model, params=None, *, x0=None, transient=300, periods=100, method="rk4",
-             steps_per_period=256, samples_per_period=64, rtol=1e-10, atol=1e-12, u=None):
+             steps_per_period=512, samples_per_period=64, rtol=1e-10, atol=1e-12, u=None):
     r"""Integrate ``model`` over ``transient + periods`` excitation periods from ``x0`` at ``t = 0``.
 
     Parameters
@@ -263,7 +126,8 @@ def simulate(model, params=None, *, x0=None, transient=300, periods=100, method=
         N periods discarded, then M kept.
     method : {"rk4", "cvodes", "scipy"}
     steps_per_period : int
-        RK4 steps per excitation period (``rk4`` only).
+        RK4 steps per excitation period (``rk4`` only); the error falls like :math:`h^4`, about 1e-10
+        at the default 512 for ``wang2017``.
     samples_per_period : int
         Time-series samples per kept period (and the resolution of ``x_range``).
     rtol, atol : float
@@ -314,15 +178,17 @@ def simulate(model, params=None, *, x0=None, transient=300, periods=100, method=
 
 
 def _run_rk4(model, p, x0, u, transient, periods, steps, samples):
-    pm = period_map(model, steps, samples)
+    if steps % samples:
+        raise InputError(f"steps_per_period ({steps}) must be a multiple of samples_per_period ({samples})")
+    eng = engine(model)
     x = x0
     if transient:
-        X, _ = pm.repeated(transient)(x0, p, u)
-        x = _finite(X[:, -1], "the transient", model.name).ravel()
-    X, Q = pm.repeated_sampled(periods)(x, p, u)
-    q = np.array(Q).reshape(periods, samples)[:, -1].sum()  # each period's quadrature restarts at 0
-    xs = np.hstack([x[:, None], np.array(X)])
-    return xs, float(q), {"steps_per_period": steps}
+        run = eng.run(x0[None], p[None], u[None], steps_per_period=steps, count=transient * steps)
+        x = _finite(run.x[0], "the transient", model.name)
+    run = eng.run(x[None], p[None], u[None], steps_per_period=steps, count=periods * steps, k0=transient * steps,
+                  every=steps // samples)
+    xs = np.hstack([x[:, None], run.samples[0].T])
+    return xs, float(run.quad[0].sum()), {"steps_per_period": steps}
 
 
 def _run_adaptive(model, p, x0, u, T, transient, periods, samples, method, rtol, atol):

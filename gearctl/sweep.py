@@ -5,14 +5,10 @@ integrates ``transient`` excitation periods, then keeps ``periods`` more and
 records, per kept period :math:`k`, the stroboscopic sample :math:`x(kT)` (all
 states; the DTE of it is the bifurcation diagram), the quadrature of
 :math:`y^2` (the RMS of the DTE) and the monodromy matrix of that period
-(the Lyapunov exponents). Everything runs in compiled CasADi code:
-
-* the plain period map of :func:`gearctl.simulation.period_map` for the transient,
-* the *tangent period map* :func:`tangent_period_map` for the kept periods, which
-  carries :math:`\Phi = \partial x/\partial x_0` along each RK4 step in forward
-  mode (:math:`\Phi_{j+1} = (\partial z_{j+1}/\partial z_j)\,\Phi_j`),
-* ``mapaccum`` over the periods and ``map(C, "thread", workers)`` across the
-  sweep's columns, so no Python runs inside a value and every core is busy.
+(the Lyapunov exponents). Everything runs in the compiled engine (:mod:`gearctl.engine`), the
+values of a round as lanes of one call split over ``workers`` threads, so no Python runs inside a
+value: the transient without, the kept periods with the tangent
+:math:`\Phi = \partial x/\partial x_0` carried through the same (event-split) RK4 steps.
 
 Starts
     ``"carry"`` (default): forward (``up``) and backward (``down``) sweeps where the
@@ -28,7 +24,7 @@ Lyapunov exponents
     :math:`\lambda_i = \sum_k \ln|R_k[i,i]| / \sum_k T_k`, in the model's time
     unit. The dead zone's field is continuous and piecewise linear, so the
     saltation matrix at a contact or separation is the identity and the
-    derivative of the step-aligned RK4 map is the tangent dynamics to the
+    tangent carried through the event-split RK4 steps is the tangent dynamics to the
     integrator's accuracy. For ``x'' + 2\zeta x' + k(t) f(x) = F(t)`` the sum of the
     exponents is exactly :math:`-2\zeta` (Liouville); the tests check it.
 
@@ -72,16 +68,13 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
-from functools import lru_cache
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
-from gearctl.codegen import compiled
 from gearctl.errors import InputError
 from gearctl.io import dumps, jsonable
-from gearctl.simulation import _BLOWUP, _check_int, period_map
+from gearctl.simulation import _BLOWUP, _check_int
 
 DIRECTIONS = ("up", "down", "both")
 STARTS = ("carry", "fresh")
@@ -258,110 +251,51 @@ def perturbed_parameters(p, stochastic, index, periods, rng):
     return P
 
 
-# -- compiled kernels --------------------------------------------------------------------------
-@lru_cache(maxsize=16)
-def tangent_period_map(model, steps_per_period):
-    r"""``(x, p, u) -> (xT, q, M)``: one period of step-aligned RK4 with its monodromy in forward mode.
+# -- execution --------------------------------------------------------------------------------
+def _run_columns(eng, steps, X0, Pt, Pk, u, workers):
+    r"""``(X, Q, L)`` for the columns of ``X0`` (n x C): the transient periods with the parameter columns of
+    ``Pt`` (one per period, per column), then the kept periods with ``Pk`` carrying the tangent
+    (:func:`gearctl.engine.engine`); ``X`` the end states of the kept periods (n x C K), ``Q`` their
+    quadratures of :math:`y^2` (1 x C K), ``L`` (n x C) the sums of :math:`\ln|R_{ii}|` of the period-end
+    re-orthonormalisations (:math:`M_kQ_{k-1} = Q_kR_k`)."""
+    n, C = X0.shape
+    n_p = Pt.shape[0]
+    U = np.broadcast_to(np.asarray(u, float), (C, len(u)))
 
-    The same steps as :func:`gearctl.simulation.period_map` (whose ``step`` it reuses), on the
-    state augmented with :math:`\int y^2 dt` and :math:`\mathrm{vec}\,\Phi`,
-    :math:`\Phi_{j+1} = (\partial x_{j+1}/\partial x_j)\Phi_j`, :math:`\Phi_0 = I`:
-    ``M`` equals ``PeriodMap.sensitivity``'s monodromy (to rounding), at about 1.7x the cost
-    of a plain period instead of 5x for reverse-mode AD through the loop. Not compiled.
-    """
-    base = period_map(model, steps_per_period, 1, compile=False)
-    n, n_p, n_u = len(model.states), len(model.parameters), len(model.inputs)
-    w, k, p, u = ca.SX.sym("w", n + 1 + n * n), ca.SX.sym("k"), ca.SX.sym("p", n_p), ca.SX.sym("u", n_u)
-    z1 = base.step(w[:n + 1], k, p, u)
-    phi = ca.mtimes(ca.jacobian(z1[:n], w[:n]), ca.reshape(w[n + 1:], n, n))
-    step = ca.Function("tangent_step", [w, k, p, u], [ca.vertcat(z1, ca.vec(phi))])
-    loop = step.mapaccum("tangent_steps", steps_per_period, [0], [0])
-    X, P, U = ca.MX.sym("x", n), ca.MX.sym("p", n_p), ca.MX.sym("u", n_u)
-    W = loop(ca.vertcat(X, 0, ca.vec(ca.DM.eye(n))), ca.DM(np.arange(steps_per_period)).T, P, U)[:, -1]
-    return ca.Function("tangent_period", [X, P, U], [W[:n], W[n], ca.reshape(W[n + 1:], n, n)],
-                       ["x", "p", "u"], ["xT", "q", "M"])
+    def per_period(P):
+        """(C, periods, n_p), or (C, n_p) when every period has the same parameters (one table per lane)."""
+        P = P.reshape(n_p, C, -1).transpose(1, 2, 0)
+        return P[:, 0] if (P == P[:, :1]).all() else np.ascontiguousarray(P)
 
-
-@lru_cache(maxsize=8)
-def lyapunov_step(n):
-    r"""``(q, m) -> (q1, logs)``: one QR re-orthonormalisation of the tangent frame, in CasADi.
-
-    With :math:`Q` = ``reshape(q, n, n)`` and :math:`M` = ``reshape(m, n, n)``, modified Gram--Schmidt
-    of :math:`A = MQ` gives :math:`A = Q_1R`; ``q1 = vec(Q_1)`` and ``logs`` :math:`= \ln|R_{ii}|`.
-    Summed over the kept periods and divided by their time, the logs are the Lyapunov exponents
-    (:math:`M_kQ_{k-1} = Q_kR_k`, :math:`Q_0 = I`, :math:`\lambda_i = \sum_k \ln|R_k[i,i]|/\sum_k T_k`).
-    """
-    q, m = ca.SX.sym("q", n * n), ca.SX.sym("m", n * n)
-    A = ca.mtimes(ca.reshape(m, n, n), ca.reshape(q, n, n))
-    cols, logs = [], []
-    for j in range(n):
-        v = A[:, j]
-        for c in cols:
-            v = v - ca.dot(c, v) * c
-        r = ca.norm_2(v)
-        cols.append(v / r)
-        logs.append(ca.log(r))
-    return ca.Function("lyapunov_step", [q, m], [ca.vec(ca.horzcat(*cols)), ca.vertcat(*logs)], ["q", "m"],
-                       ["q1", "logs"])
-
-
-class _Engine:
-    """The compiled period, tangent and QR maps, and the mapped kernels built from them."""
-
-    def __init__(self, period, tangent):
-        n = tangent.size1_in(0)
-        self.period, self.tangent, self.qr = compiled(period), compiled(tangent), compiled(lyapunov_step(n))
-
-    @lru_cache(maxsize=32)
-    def kernel(self, transient, periods, columns, threads):
-        r"""``(X0, Pt, Pk, u) -> (X, Q, L)`` for ``columns`` columns: ``transient`` periods with the
-        parameter columns of ``Pt`` (one per period, per column), then ``periods`` kept periods
-        with ``Pk``; ``X`` the end states of the kept periods, ``Q`` their quadratures of :math:`y^2`,
-        ``L`` (n x 1 per column) the sums of :math:`\ln|R_{ii}|` over them (:func:`lyapunov_step`)."""
-        n = self.tangent.size1_in(0)
-        n_p, n_u = self.tangent.size1_in(1), self.tangent.size1_in(2)
-        x0, u = ca.MX.sym("x0", n), ca.MX.sym("u", n_u)
-        Pk = ca.MX.sym("Pk", n_p, periods)
-        Pt = ca.MX.sym("Pt", n_p, transient)
-        x = x0
-        if transient:
-            Xt, _ = self.period.mapaccum("transient", transient)(x0, Pt, u)
-            x = Xt[:, -1]
-        X, Q, M = self.tangent.mapaccum("kept", periods, [0], [0])(x, Pk, u)
-        _, logs = self.qr.mapaccum("frames", periods, [0], [0])(ca.vec(ca.DM.eye(n)), ca.reshape(M, n * n, periods))
-        one = ca.Function("column", [x0, Pt, Pk, u], [X, Q, ca.sum2(logs)])
-        return one if columns == 1 else one.map(columns, "thread" if threads > 1 else "serial", max(threads, 1))
-
-    def run(self, X0, Pt, Pk, u, threads):
-        C = X0.shape[1]
-        N, K = Pt.shape[1] // C, Pk.shape[1] // C
-        X, Q, L = self.kernel(N, K, C, threads)(X0, Pt, Pk, u)
-        return np.array(X), np.array(Q), np.array(L)
+    N_t, K = Pt.shape[1] // C, Pk.shape[1] // C
+    x = X0.T
+    if N_t:
+        x = eng.run(x, per_period(Pt), U, steps_per_period=steps, count=N_t * steps, workers=workers).x
+    run = eng.run(x, per_period(Pk), U, steps_per_period=steps, count=K * steps, k0=N_t * steps, tangent="x",
+                  lyapunov=True, every=steps, workers=workers)
+    return run.samples.transpose(2, 0, 1).reshape(n, C * K), run.quad.reshape(1, C * K), run.logs.T
 
 
 _ENGINES = {}
 
 
-def _engine(period_bytes, tangent_bytes):
-    """The engine of these serialised Functions, built once per process (the workers' entry)."""
-    key = (period_bytes, tangent_bytes)
+def _run_task(data, steps, X0, Pt, Pk, u, workers=1):
+    """One batch of columns on a dask worker: the engine rebuilt from its serialised Functions (once per process)."""
+    from gearctl.engine import Engine
+
+    key = hash(tuple(data[0]))
     if key not in _ENGINES:
-        _ENGINES[key] = _Engine(ca.Function.deserialize(period_bytes), ca.Function.deserialize(tangent_bytes))
-    return _ENGINES[key]
-
-
-def _run_task(period_bytes, tangent_bytes, X0, Pt, Pk, u, threads=1):
-    """One batch of columns; module level so that dask can ship it."""
-    return _engine(period_bytes, tangent_bytes).run(X0, Pt, Pk, u, threads)
+        _ENGINES[key] = Engine.deserialize(data)
+    return _run_columns(_ENGINES[key], steps, X0, Pt, Pk, u, workers)
 
 
 class _Executor:
     """Evaluates rounds of columns locally (threads) or on a dask cluster (tasks)."""
 
     def __init__(self, model, steps, workers, scheduler):
-        period = period_map(model, steps, 1, compile=False).period
-        tangent = tangent_period_map(model, steps)
-        self.blobs = (period.serialize(), tangent.serialize())
+        from gearctl.engine import engine
+
+        self.engine, self.steps = engine(model), steps
         self.workers = workers
         self.client = None
         if scheduler is not None:
@@ -377,20 +311,18 @@ class _Executor:
                 except (OSError, TimeoutError, ValueError) as exc:
                     raise InputError(f"--scheduler: cannot reach {scheduler!r}: {exc}") from None
             self.workers = max(1, sum(self.client.nthreads().values()))
-            self.shipped = self.client.scatter(list(self.blobs), broadcast=True)  # once, not with every task
-        else:
-            _engine(*self.blobs)  # compile now, before the timing of the first round
+            self.shipped = self.client.scatter(self.engine.serialize(), broadcast=True)  # once, not with every task
 
     def batch(self):
         return 4 * self.workers
 
     def run(self, X0, Pt, Pk, u):
         if self.client is None:
-            return _run_task(*self.blobs, X0, Pt, Pk, u, threads=self.workers)
+            return _run_columns(self.engine, self.steps, X0, Pt, Pk, u, self.workers)
         C = X0.shape[1]
         N, K = Pt.shape[1] // C, Pk.shape[1] // C
         parts = np.array_split(np.arange(C), min(C, self.workers))
-        futures = [self.client.submit(_run_task, *self.shipped, X0[:, j], Pt[:, j[0] * N:(j[-1] + 1) * N],
+        futures = [self.client.submit(_run_task, self.shipped, self.steps, X0[:, j], Pt[:, j[0] * N:(j[-1] + 1) * N],
                                       Pk[:, j[0] * K:(j[-1] + 1) * K], u, pure=False) for j in parts]
         outs = self.client.gather(futures)
         return tuple(np.hstack([o[i] for o in outs]) for i in range(3))
@@ -459,7 +391,7 @@ def _stochastic_table(model, stochastic):
 
 
 def sweep(model, param, values, params=None, *, direction="up", start="carry", x0=None, transient=300,
-          periods=100, steps_per_period=64, stochastic=None, seed=0, max_period=32, period_tol=1e-6,
+          periods=100, steps_per_period=128, stochastic=None, seed=0, max_period=32, period_tol=1e-6,
           chaos_tol=2e-3, workers=None, scheduler=None, checkpoint=None, resume=False, progress=None):
     r"""Sweep parameter ``param`` of ``model`` over ``values``; see the module notes for the method.
 
@@ -479,10 +411,10 @@ def sweep(model, param, values, params=None, *, direction="up", start="carry", x
     transient, periods : int
         Periods discarded, and kept (samples, RMS, Lyapunov exponents) per value.
     steps_per_period : int
-        Step-aligned RK4 steps per excitation period. The default 64 keeps the stroboscopic
-        samples of ``wang2017`` within 1.5e-7 of a cvodes run at rtol 1e-12 over Omega = 0.5..2.5
-        (the error falls like h^4: 1e-9 above Omega = 1.2, 128 steps give 7e-9 everywhere);
-        ``benchmarks/sweep.py`` prints the agreement. Raise it for slower or stiffer models.
+        RK4 steps per excitation period, each split exactly at the contacts (:mod:`gearctl.engine`). The
+        default 128 keeps the stroboscopic samples of ``wang2017`` within 1e-7 of an event-aware DOP853
+        reference over Omega = 0.5..2.5 (the error falls like h^4); ``benchmarks/peers/run.py`` prints
+        the agreement. Raise it for slower or stiffer models.
     stochastic : dict or "model", optional
         ``{name: (sigma, bound)}`` or ``{name: {"sigma":, "bound":}}``; ``"model"`` takes the model
         file's ``[stochastic]`` table.

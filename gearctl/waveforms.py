@@ -12,6 +12,8 @@ Closed-form Fourier coefficients use the real form
 .. math:: k(\theta) = 1 + \sum_{j=1}^{S} a_j \cos j\theta + b_j \sin j\theta .
 """
 
+import contextlib
+import contextvars
 import math
 
 import casadi as ca
@@ -41,6 +43,26 @@ class _Symbolic:
 
 def _lib(*args):
     return _Symbolic if any(isinstance(a, _SYMBOLIC) for a in args) else _Numeric
+
+
+_BUILDING = contextvars.ContextVar("gearctl_building", default=None)
+
+
+@contextlib.contextmanager
+def recording(symbols):
+    """While a model's equations are built: blocks with switchings report them to ``symbols``
+    (:meth:`gearctl.model.Symbols.switch`, :meth:`~gearctl.model.Symbols.jump_phase`)."""
+    token = _BUILDING.set(symbols)
+    try:
+        yield
+    finally:
+        _BUILDING.reset(token)
+
+
+def _builder(*args):
+    """The model being built, when these arguments are its symbols; else ``None``."""
+    s = _BUILDING.get()
+    return s if s is not None and any(isinstance(a, ca.SX) for a in args) else None
 
 
 def harmonic(theta, eps, phi=0.0):
@@ -112,11 +134,15 @@ def parabolic_mesh(theta, contact_ratio, a, harmonics=None):
             total = total + amp * lib.cos(j * theta - w)
         return total
     tau = theta / (2 * math.pi)
-    s = tau - lib.floor(tau)
+    model = _builder(theta, contact_ratio, a)
+    # a pair enters at integer tau and leaves at tau = contact_ratio: jumps at the phases 0 and frac(eps)
+    tau_m = tau if model is None else model.jump_phase(theta, [0, contact_ratio - lib.floor(contact_ratio)]) / (
+        2 * math.pi)
+    whole = lib.floor(tau_m)
+    s, s_m = tau - whole, tau_m - whole
     total = 0 * theta
     for n in range(3):  # contact ratios below 3: at most three pairs at once
-        sn = s + n
-        total = total + lib.if_else(sn <= contact_ratio, _single_pair(sn, contact_ratio, a), 0 * theta)
+        total = total + lib.if_else(s_m + n <= contact_ratio, _single_pair(s + n, contact_ratio, a), 0 * theta)
     return total / (contact_ratio * (1 - a / 3))
 
 
@@ -151,6 +177,9 @@ def rectangular_mesh(theta, contact_ratio, ratio):
     Valid for :math:`1 \le \varepsilon \le 2`.
     """
     lib = _lib(theta, contact_ratio, ratio)
+    model = _builder(theta, contact_ratio, ratio)
+    if model is not None:  # jumps at the phases 0 and eps - 1
+        theta = model.jump_phase(theta, [0, contact_ratio - 1])
     tau = theta / (2 * math.pi)
     s = tau - lib.floor(tau)
     k_single = 1 / (1 + (ratio - 1) * (contact_ratio - 1))
@@ -182,6 +211,11 @@ def deadzone(d, b):
     differentiation gives slope 1 at :math:`\delta = 0` when ``b = 0`` (and the mean
     of the one-sided slopes, 1/2, at a contact point).
     """
+    model = _builder(d, b)
+    if model is not None:
+        upper, lower = model.switch(d - b), model.switch(d + b)
+        if model.frozen:  # the side of each contact given by the sign of sigma_i
+            return ca.if_else(upper > 0, d - b, 0) + ca.if_else(lower < 0, d + b, 0)
     lib = _lib(d, b)
     return lib.fmax(d - b, 0) + lib.fmin(d + b, 0)
 

@@ -101,7 +101,7 @@ def test_neimark_sacker_of_a_forced_focus_closed_form():
                   rhs=lambda s: [s.lam * s.x - s.w * s.y + ca.cos(s.Omega * s.t), s.w * s.x + s.lam * s.y],
                   period=lambda s: 2 * ca.pi / s.Omega, output=lambda s: s.x)
     T = 2 * math.pi
-    b = continuation(model, "lam", (-0.3, 0.2), method=Shooting(steps_per_period=128))
+    b = continuation(model, "lam", (-0.3, 0.2), method=Shooting(steps_per_period=256))
     ns = [s for s in b.special_points if s.type == "NS"]
     assert [s.type for s in b.special_points] == ["NS"] and ns[0].located
     assert abs(ns[0].value) < 1e-9

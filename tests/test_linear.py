@@ -10,7 +10,7 @@ from gearctl import linear
 from gearctl.cli import main
 from gearctl.errors import InputError
 from gearctl.modelfile import load_model
-from gearctl.simulation import period_map, simulate
+from gearctl.simulation import simulate
 
 
 @pytest.fixture(scope="module")
@@ -22,13 +22,14 @@ LINEAR_WANG = {"b": 0.0}
 
 
 def shooting(model, overrides, steps=1024):
-    """Newton on the period map with its AD monodromy: x = x - (M - I)^-1 (x_T(x) - x)."""
+    """Newton on the period map with the engine's monodromy: x = x - (M - I)^-1 (x_T(x) - x)."""
+    from gearctl.engine import engine
+
     p = model.parameter_values(overrides)
-    pm = period_map(model, steps, 64)
     x = np.full(len(model.states), 0.3)
     for _ in range(3):
-        xT, M, _, _ = pm.sensitivity(x, p, 0)
-        x = x - np.linalg.solve(np.array(M) - np.eye(len(x)), np.array(xT).ravel() - x)
+        run = engine(model).run(x[None], p, steps_per_period=steps, count=steps, tangent="x")
+        x = x - np.linalg.solve(run.tangent[0] - np.eye(len(x)), run.x[0] - x)
     return x
 
 
@@ -105,9 +106,11 @@ def test_pgf_steady_state_singular_and_bad_input(zaj, wang):
 # -- the three methods and the implicit parameter -----------------------------------------------------
 def test_monodromy_of_the_linear_map_matches_ad_and_liouville(zaj):
     p = zaj.parameter_values({"Omega": 0.8, "kappa": 1.5})
-    M = linear.monodromy(zaj, p[None, :], 512)[0]
-    M_ad = np.array(period_map(zaj, 512, 64).sensitivity(np.zeros(2), p, 0)[1])
-    np.testing.assert_allclose(M, M_ad, atol=1e-12)
+    M = linear.monodromy(zaj, p[None, :], 2048)[0]  # the 40th stiffness harmonic needs fine steps
+    from variational import flow
+
+    _, M_ref = flow(zaj, np.zeros(2), p, 0.0, 2 * np.pi / 0.8)  # DOP853 on the variational equation
+    np.testing.assert_allclose(M, M_ref, atol=1e-9)
     assert np.linalg.det(M) == pytest.approx(np.exp(-2 * 0.03 * 2 * np.pi / 0.8), rel=1e-9)
 
 
@@ -140,11 +143,9 @@ def test_implicit_parameter_borders_against_floquet_bisection(zaj):
     assert not chart.affine
     borders = chart.borders_at(1.0, "T")
     assert len(borders) == 2 and not chart.borders_at(1.0, "2T")
-    pm = period_map(zaj, 512, 64)
-
     def det_one_minus_M(s):
         p = zaj.parameter_values(dict(o, Omega=1.0, contact_ratio=s))
-        return np.linalg.det(np.eye(2) - np.array(pm.sensitivity(np.zeros(2), p, 0)[1]))
+        return np.linalg.det(np.eye(2) - linear.monodromy(zaj, p[None], 1024)[0])
 
     assert 1.3 < borders[0] < 1.4 < borders[1] < 1.5
     for border in borders:  # Floquet: det(I - M) changes sign within 1e-3 of it; bisect that bracket

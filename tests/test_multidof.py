@@ -40,7 +40,7 @@ TRAIN = "models/trains/four-dof.toml"
 BASE = {"cs": 0.6, "cm": 0.1, "e1": 0.3}
 P = {**BASE, "Omega": 1.0}      # stable period-1 orbit with contact loss
 P_PD = {**BASE, "Omega": 0.9}   # unstable (period-doubled) period-1 orbit, period-2 attractor
-STEPS = 128                      # one resolution everywhere: the compiled maps are shared
+STEPS = 256                      # one resolution everywhere: the compiled engine is shared
 SHOOT = Shooting(steps_per_period=STEPS)
 X0 = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # teeth just in contact (delta = b)
 
@@ -120,7 +120,7 @@ def test_orbit_shooting_collocation_simulation_liouville(model, orbit, trace):
     np.testing.assert_allclose(col.state0, orbit.state0, rtol=0, atol=1e-7)
     assert len(col.switching_times) == 2  # the mesh split at the contact loss and the re-contact
     # the attractor: a long simulation settles on the orbit (max |mu| = 0.865: 0.865^300 ~ 1e-19)
-    sim = simulate(model, P, x0=X0, transient=300, periods=1, steps_per_period=256)
+    sim = simulate(model, P, x0=X0, transient=300, periods=1, steps_per_period=512)
     np.testing.assert_allclose(sim.poincare[:, -1], orbit.state0, rtol=0, atol=1e-7)
     np.testing.assert_allclose(sim.poincare[:, -1], col.state0, rtol=0, atol=1e-7)
     # Floquet: the two methods' multipliers, and the monodromy against finite differences of the simulation

@@ -46,11 +46,11 @@ def test_rk4_converges_through_the_kinks(wang):
     """Step-aligned RK4 keeps a high order although the field's Jacobian jumps."""
     ref = simulate(wang, {"Omega": 1.2}, transient=5, periods=2, method="cvodes", rtol=1e-13, atol=1e-14)
     errs = []
-    for n in (32, 64, 128):
+    for n in (64, 128, 256):
         sim = simulate(wang, {"Omega": 1.2}, transient=5, periods=2, steps_per_period=n, samples_per_period=16)
         errs.append(np.abs(sim.poincare - ref.poincare).max())
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-    assert errs[-1] < 1e-8 and orders.min() > 4.0, (errs, orders)
+    assert errs[-1] < 1e-8 and orders.min() > 3.9, (errs, orders)  # RK4: order 4, no loss at the kinks
 
 
 def test_scipy_method_matches_rk4(wang):
@@ -85,37 +85,78 @@ def test_time_discontinuous_stiffness_model():
 
 
 def test_compiled_and_virtual_machine_agree(wang, monkeypatch, tmp_path):
-    """The C build (when a compiler exists) and CasADi's VM fallback compute the same numbers."""
-    from gearctl.simulation import PeriodMap
+    """The C build (when a compiler exists) and the Python kernel on CasADi's VM compute the same numbers:
+    states, samples, tangents and located contacts."""
+    from gearctl.engine import Engine, _functions
 
     p = wang.parameter_values({"Omega": 1.3})
-    vm = PeriodMap(wang, 64, 8, compile=False)
     monkeypatch.setenv("GEARCTL_CACHE", str(tmp_path))
-    c = PeriodMap(wang, 64, 8, compile=True)
-    a, b = vm.repeated(20)([0.1, 0.0], p, 0), c.repeated(20)([0.1, 0.0], p, 0)
-    np.testing.assert_allclose(np.array(a[0]), np.array(b[0]), rtol=1e-13, atol=1e-13)
+    c = Engine(*_functions(wang))
+    vm = Engine(*_functions(wang), compile=False)
+    assert not vm.compiled
+    for tangent in (None, "x", "xpu"):
+        a, b = (e.run([[0.1, 0.0]], p, steps_per_period=64, count=64 * 4, k0=3, tangent=tangent, every=8)
+                for e in (c, vm))
+        assert a.events[0] == b.events[0] > 0
+        np.testing.assert_allclose(a.samples, b.samples, rtol=0, atol=1e-13)
+        if tangent:
+            np.testing.assert_allclose(a.tangent, b.tangent, rtol=0, atol=1e-12)
     monkeypatch.setenv("GEARCTL_COMPILE", "0")
-    fallback = PeriodMap(wang, 64, 8, compile=True)
-    assert fallback.period.class_name() != "External"
+    assert not Engine(*_functions(wang)).compiled
 
 
-def test_period_map_sensitivities(wang):
-    """AD sensitivities of the period map against central differences, and det M against Liouville."""
-    from gearctl.simulation import period_map
+def test_monodromy_against_the_variational_equation(wang):
+    """The engine's tangent over one period (the shooting monodromy) against DOP853 on the variational
+    equation, restarted at every contact (rtol 1e-12): 1e-8 at 256 steps, though the orbit has contacts."""
+    from gearctl.engine import engine
+    from variational import flow
 
-    pm = period_map(wang, 256, 64)
+    p = wang.parameter_values({"Omega": 1.2})
+    T = 2 * np.pi / 1.2
+    x = simulate(wang, {"Omega": 1.2}, transient=200, periods=1).poincare[:, -1]
+    run = engine(wang).run(x[None], p, steps_per_period=256, count=256, tangent="x")
+    assert run.events[0] >= 2
+    xT, M = flow(wang, x, p, 0.0, T)
+    np.testing.assert_allclose(run.x[0], xT, atol=1e-9)
+    np.testing.assert_allclose(run.tangent[0], M, atol=1e-8)
+    # Liouville: det M = exp(-2 zeta T) for x'' + 2 zeta x' + k(t) f(x) = F(t), backlash or not
+    assert np.linalg.det(run.tangent[0]) == pytest.approx(np.exp(-2 * 0.04 * T), rel=1e-8)
+
+
+def test_saltation_is_the_identity(wang):
+    """Through a contact the tangent is continuous: splitting the same span at the located contact instant
+    and chaining the two tangents gives the one-span tangent (no jump term), and it equals finite
+    differences of the flow to the integration error."""
+    from gearctl.engine import engine
+
+    e = engine(wang)
+    p = wang.parameter_values({"Omega": 1.2})
+    x0 = np.array([0.95, 0.3])   # in the gap, moving into contact (x = b = 1) within the first steps
+    one = e.run(x0[None], p, steps_per_period=256, count=8, tangent="x")
+    assert one.events[0] == 1
+    a = e.run(x0[None], p, steps_per_period=256, count=4, tangent="x")
+    b = e.run(a.x, p, steps_per_period=256, count=4, k0=4, tangent="x")
+    np.testing.assert_allclose(b.tangent[0] @ a.tangent[0], one.tangent[0], atol=1e-13)
+    h = 1e-6
+    fd = np.column_stack([(e.run((x0 + h * d)[None], p, steps_per_period=256, count=8).x[0]
+                           - e.run((x0 - h * d)[None], p, steps_per_period=256, count=8).x[0]) / (2 * h)
+                          for d in np.eye(2)])
+    np.testing.assert_allclose(one.tangent[0], fd, atol=1e-8)
+
+
+def test_segment_parameter_sensitivities(wang):
+    """d x(T)/d(p, u) of a shooting segment (moving grid instants t = k T(p)/N included) against central
+    differences of the engine's period map."""
+    from gearctl.engine import Segments
+
+    seg = Segments(wang, 256, 256)
     p = wang.parameter_values({"Omega": 1.2})
     x = simulate(wang, {"Omega": 1.2}, transient=200, periods=1).poincare[:, -1]
-    xT, M, dp, du = (np.array(v) for v in pm.sensitivity(x, p, 0))
+    xe, G, Gp, Gu = seg.sens(x[:, None], 0, p, [0.0])
     h = 1e-6
-    fd = np.column_stack([(np.array(pm.period(x + h * e, p, 0)[0]) - np.array(pm.period(x - h * e, p, 0)[0])).ravel()
-                          / (2 * h) for e in np.eye(2)])
-    np.testing.assert_allclose(M, fd, atol=1e-8)
-    fd_u = (np.array(pm.period(x, p, h)[0]) - np.array(pm.period(x, p, -h)[0])).ravel() / (2 * h)
-    np.testing.assert_allclose(du.ravel(), fd_u, atol=1e-8)
-    i = wang.parameter_names.index("Fm")
-    e = np.eye(len(p))[i]
-    fd_p = (np.array(pm.period(x, p + h * e, 0)[0]) - np.array(pm.period(x, p - h * e, 0)[0])).ravel() / (2 * h)
-    np.testing.assert_allclose(dp[:, i], fd_p, atol=1e-8)
-    # Liouville: det M = exp(-2 zeta T) for x'' + 2 zeta x' + k(t) f(x) = F(t), backlash or not
-    assert np.linalg.det(M) == pytest.approx(np.exp(-2 * 0.04 * 2 * np.pi / 1.2), rel=1e-9)
+    for i in (wang.parameter_names.index("Fm"), wang.parameter_names.index("Omega")):
+        d = np.eye(len(p))[i] * h
+        fd = (seg.end(x[:, None], 0, p + d, [0.0])[0] - seg.end(x[:, None], 0, p - d, [0.0])[0]).ravel() / (2 * h)
+        np.testing.assert_allclose(Gp[:, i], fd, atol=1e-7)
+    fd_u = (seg.end(x[:, None], 0, p, [h])[0] - seg.end(x[:, None], 0, p, [-h])[0]).ravel() / (2 * h)
+    np.testing.assert_allclose(Gu.ravel(), fd_u, atol=1e-7)

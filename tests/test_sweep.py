@@ -15,7 +15,8 @@ from scipy.integrate import solve_ivp
 from conftest import wang_rhs
 from gearctl.cli import main
 from gearctl.errors import InputError
-from gearctl.simulation import period_map, simulate
+from gearctl.engine import engine
+from gearctl.simulation import simulate
 from gearctl.sweep import classify, detect_period, perturbed_parameters, sweep
 
 QUICK = dict(transient=150, periods=40)
@@ -34,7 +35,7 @@ def qr_exponents(monodromies, durations):
 def test_fresh_samples_match_scipy_dop853(wang):
     values = [0.7, 1.2, 2.2]
     errors = {}
-    for steps in (64, 128):
+    for steps in (128, 256):
         res = sweep(wang, "Omega", values, start="fresh", transient=40, periods=10, steps_per_period=steps)
         for q in res.points:
             p = dict(wang.defaults, Omega=q.value)
@@ -43,9 +44,9 @@ def test_fresh_samples_match_scipy_dop853(wang):
                             args=tuple(p.values()), t_eval=T * np.arange(41, 51))
             np.testing.assert_allclose(q.dte, q.poincare[0], rtol=0, atol=0)  # the DTE of wang2017 is x
             errors[steps, q.value] = np.abs(q.poincare - ref.y).max()
-    # 64 steps per period (the default): 1.4e-7 at Omega = 0.7 (h = 0.14), 1e-9 at 2.2; 4th order
-    assert max(errors[64, v] for v in values) < 3e-7
-    assert errors[128, 0.7] < errors[64, 0.7] / 8 and errors[128, 0.7] < 2e-8
+    # 128 steps per period (the default), 4th order
+    assert max(errors[128, v] for v in values) < 3e-7
+    assert errors[256, 0.7] < errors[128, 0.7] / 8 and errors[256, 0.7] < 2e-8
 
 
 def test_rms_matches_a_cvodes_simulation(wang):
@@ -66,19 +67,19 @@ def test_linear_oscillator_exponents_are_minus_zeta(wang):
 
 
 @pytest.mark.parametrize("eps", [1.7, 2.35])
-def test_exponents_against_qr_of_reverse_mode_monodromies(wang, eps):
-    # the sweep's forward-mode tangent + compiled Gram-Schmidt against PeriodMap.sensitivity (AD through the
-    # steps, reverse mode) and NumPy's Householder QR, over the same kept periods; eps = 2.35 is chaotic
+def test_exponents_against_qr_of_period_monodromies(wang, eps):
+    # the sweep's tangent with its in-kernel Gram-Schmidt against NumPy's Householder QR of the monodromies
+    # of the same kept periods, taken one period at a time; eps = 2.35 is chaotic
     over = {"Fm": 0.063, "Fah": 0.02, "zeta": 0.34, "Omega": 1.2, "eps": eps}
     res = sweep(wang, "eps", [eps], over, start="fresh", **QUICK)
-    pm = period_map(wang, 64, 1)
+    e, N = engine(wang), 128  # the sweep's default steps
     p = wang.parameter_values(over)
-    x = np.array(pm.repeated(QUICK["transient"])(np.zeros(2), p, 0)[0])[:, -1]
+    x = e.run(np.zeros((1, 2)), p, steps_per_period=N, count=QUICK["transient"] * N).x
     Ms = []
-    for _ in range(QUICK["periods"]):
-        xT, M, _, _ = pm.sensitivity(x, p, 0)
-        Ms.append(np.array(M))
-        x = np.array(xT).ravel()
+    for k in range(QUICK["periods"]):
+        run = e.run(x, p, steps_per_period=N, count=N, k0=(QUICK["transient"] + k) * N, tangent="x")
+        Ms.append(run.tangent[0])
+        x = run.x
     ref = qr_exponents(Ms, np.full(len(Ms), 2 * np.pi / 1.2))
     np.testing.assert_allclose(res.points[0].exponents, ref, atol=1e-9)
     assert res.points[0].exponents.sum() == pytest.approx(-0.68, abs=1e-5)  # Liouville: -2 zeta
@@ -113,7 +114,7 @@ def test_carry_continues_from_the_previous_final_state(wang):
     up, down = res.branch("up"), res.branch("down")
     assert [q.value for q in down] == values[::-1] and [q.value for q in up] == values
     # value 1.1 on the way down starts where 1.2 ended: a simulation from there gives the same samples
-    ref = simulate(wang, {"Omega": 1.1}, x0=down[-2].final, steps_per_period=64, **QUICK)
+    ref = simulate(wang, {"Omega": 1.1}, x0=down[-2].final, steps_per_period=128, **QUICK)
     np.testing.assert_allclose(down[-1].poincare, ref.poincare, atol=1e-11)
     # hysteresis: the two branches sit on different attractors at 1.1 (period 1 up, period 2 down)
     assert up[0].period == 1 and down[-1].period == 2
@@ -125,7 +126,7 @@ def test_fresh_and_several_initial_states(wang):
     assert len(res.points) == 4 and {q.start for q in res.points} == {0, 1}
     first = [q for q in res.points if q.start == 0]
     np.testing.assert_array_equal(first[0].poincare, first[1].poincare)  # fresh: direction only orders
-    ref = simulate(wang, {"Omega": 1.1}, x0=[1.4, 0.5], steps_per_period=64, **QUICK)
+    ref = simulate(wang, {"Omega": 1.1}, x0=[1.4, 0.5], steps_per_period=128, **QUICK)
     np.testing.assert_allclose(res.branch("up", 1)[0].poincare, ref.poincare, atol=1e-11)
 
 

@@ -1,0 +1,350 @@
+r"""The compiled engine: one integrator of a model over spans of its step grid, exact at every event.
+
+Every algorithm integrates through :func:`engine` (simulation, sweeps and their Lyapunov tangents,
+single and multiple shooting, continuation, the feedback hold maps, the linear monodromy):
+
+.. code-block:: text
+
+    engine(model).run(x0, p, u, steps_per_period=N, count=K, k0=0, tangent=None | "x" | "xpu", ...)
+
+integrates ``lanes`` trajectories (rows of ``x0``, ``p``, ``u``) over ``count`` steps of the grid
+:math:`t_k = (k \bmod N)\,h`, :math:`h = T(p)/N` in the local time of each excitation period, from
+global step ``k0``, and returns a :class:`Run`.
+
+The method
+----------
+Classical RK4 on the *mode-frozen* field :math:`f_\sigma(t, x, p, u)` of the model
+(:attr:`gearctl.model.Symbols.frozen_rhs_expr`): each dead zone's side is given by the sign of
+:math:`\sigma_i` instead of by its switching function :math:`g_i(t, x)`, and each stiffness that
+jumps in time is selected at a time :math:`t_m` inside the piece, so that inside one piece the field
+is smooth and RK4 keeps its order 4. A grid step is split
+
+* at the **jumps in time** that fall inside it (their instants are known from the waveforms'
+  phases: :meth:`gearctl.model.Symbols.jump_phase`), and
+* at every **contact or separation**: where a switching function changes sign between the step's
+  ends, the instant is located to machine precision on the step's own map (Illinois regula falsi
+  on :math:`\theta \mapsto g_i(t + \theta h, \mathrm{RK4}_\sigma(x, \theta h))`), the step is taken
+  to it in the old mode and on from it in the new one.
+
+Steps without an event cost one RK4 step, with the time-and-parameter parts of the field
+(:math:`\cos\Omega t`, the mesh stiffness, the load; found by ``casadi.extract_parametric``) read
+from a table built once per period. Tangents :math:`S = \partial x/\partial(x_0, p, u)` are carried
+through the same pieces by the variational RK4 step, :math:`\dot S = A S + [0, B]`. The dead zone's
+field is continuous, so the saltation matrix at a switching is the identity, and a jump in time at
+a fixed instant leaves the state and the tangent continuous: :math:`S` is the exact tangent of the
+flow up to the RK4 error. The quadrature :math:`\int y^2 dt` of the output (RMS of the DTE) runs
+with the state.
+
+The model's Functions and the driver (``kernel.c``) are generated as one C file and compiled
+once per model (cached on disk, :mod:`gearctl.codegen`); the lanes are split over ``workers``
+threads (the C call releases the GIL). Without a C compiler the same algorithm runs in
+:mod:`gearctl.engine.fallback` on CasADi's virtual machine (the same numbers, slower).
+"""
+
+import ctypes
+import re
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from gearctl.codegen import generated_source, shared_library
+from gearctl.errors import InputError
+
+TANGENTS = (None, "x", "xpu")
+
+
+@dataclass(frozen=True)
+class Run:
+    """What :meth:`Engine.run` returns, per lane (first axis).
+
+    Attributes
+    ----------
+    x : ndarray (lanes, n)
+        States after the last step.
+    tangent : ndarray (lanes, n, columns) or None
+        :math:`\\partial x/\\partial x_0` (columns ``n``), and :math:`\\partial x/\\partial(p, u)` after them
+        for ``tangent="xpu"``; with ``lyapunov`` the orthonormalised frame.
+    samples : ndarray (lanes, count // every, n)
+        States after every ``every`` steps (NaN after a failure).
+    quad : ndarray (lanes, periods)
+        :math:`\\int y^2 dt` over each period the span touches.
+    logs : ndarray (lanes, n)
+        With ``lyapunov``: :math:`\\sum_k \\ln|R_{ii}|` of the period-end re-orthonormalisations.
+    events : ndarray (lanes,)
+        Contacts and separations located.
+    status : ndarray (lanes,)
+        0 ok, 1 blow-up (a state above 1e12, or NaN), 2 more than 16 events in one step.
+    """
+
+    x: np.ndarray
+    tangent: np.ndarray
+    samples: np.ndarray
+    quad: np.ndarray
+    logs: np.ndarray
+    events: np.ndarray
+    status: np.ndarray
+
+    @property
+    def ok(self):
+        return self.status == 0
+
+
+STATUS = {0: "ok", 1: "blow-up: a state exceeded 1e12 or became NaN; check the parameters or the step size",
+          2: "more than 16 contacts in one step; raise steps_per_period"}
+
+
+def _functions(model):
+    """The model's engine Functions (see ``kernel.c``) and their sizes."""
+    s = model.symbolic
+    t, x, p, u, tm = s.t, s.state, s.param, s.input, s.t_mode
+    sig = ca.vertcat(*s.sides) if s.sides else ca.SX(0, 1)
+    f = s.frozen_rhs_expr
+    y2 = s.output_expr ** 2
+    body, syms, parts = ca.extract_parametric(ca.vertcat(f, y2), ca.vertcat(t, tm, p))
+    E = ca.vertcat(*syms) if syms else ca.SX(0, 1)
+    e_expr = ca.vertcat(*parts) if parts else ca.SX(0, 1)
+    n = x.numel()
+    fb, yb = body[:n], body[n]
+    F = ca.Function
+    funcs = [
+        F("gc_e", [t, p, tm], [e_expr]),
+        F("gc_f", [E, t, x, p, u, sig, tm], [fb, yb]),
+        F("gc_fa", [E, t, x, p, u, sig, tm], [fb, yb, ca.jacobian(fb, x)]),
+        F("gc_fs", [t, x, p, u, sig, tm], [f, y2, ca.jacobian(f, x), ca.jacobian(f, ca.vertcat(p, u))]),
+        F("gc_g", [t, x, p, u], [s.switch_expr]),
+        F("gc_T", [p], [s.period_expr]),
+        F("gc_j", [p], [ca.vec(s.jump_expr)]),
+    ]
+    # dense outputs: the kernel reads every entry (a structural zero of a Jacobian is written as 0)
+    funcs = [F(fn.name(), fn.sx_in(), [ca.densify(o) for o in fn.call(fn.sx_in())]) for fn in funcs]
+    sizes = {"NX": n, "NP": p.numel(), "NU": u.numel(), "NG": sig.numel(), "NE": E.numel(),
+             "NJ": s.jump_expr.size2(), "NW": max(1, *(fn.sz_w() for fn in funcs))}
+    return funcs, sizes
+
+
+_KERNEL = (Path(__file__).with_name("kernel.c")).read_text()
+_FLAGS = ("-fvisibility=hidden", "-fno-semantic-interposition")
+_D = ctypes.POINTER(ctypes.c_double)
+_L = ctypes.POINTER(ctypes.c_long)
+_I = ctypes.POINTER(ctypes.c_int)
+
+
+class Engine:
+    """The compiled integrator of one model (see the module notes); build through :func:`engine`."""
+
+    def __init__(self, functions, sizes, compile=True):
+        self.functions, self.sizes = tuple(functions), dict(sizes)
+        self.n, self.n_p, self.n_u = self.sizes["NX"], self.sizes["NP"], self.sizes["NU"]
+        self._run = None
+        if compile:
+            lib = shared_library(self.source(), "gearctl_engine", _FLAGS)
+            if lib is not None:
+                run = ctypes.CDLL(str(lib)).gc_run
+                run.restype = ctypes.c_int
+                run.argtypes = [ctypes.c_long, ctypes.c_long, _L, ctypes.c_long, _D, _D, ctypes.c_long,
+                                _D, _D, ctypes.c_long, ctypes.c_int, ctypes.c_int, _D, ctypes.c_long, _D, _D, _L, _I,
+                                ctypes.c_long]
+                self._run = run
+        if self._run is None:
+            from gearctl.engine.fallback import Fallback
+
+            self._fallback = Fallback(self)
+
+    def source(self):
+        """The C source of this model's engine: the generated model Functions, inlined into ``kernel.c``."""
+        generated = re.sub(r"static int (\w+_f\d+)\(", r"INLINE_GENERATED int \1(", generated_source(*self.functions))
+        defines = "".join(f"#define {k} {v}\n" for k, v in self.sizes.items())
+        return ("#define CASADI_SYMBOL_EXPORT static inline __attribute__((always_inline))\n"
+                "#define INLINE_GENERATED static inline __attribute__((always_inline))\n"
+                + generated + "\n" + defines + _KERNEL)
+
+    def serialize(self):
+        """What :meth:`deserialize` rebuilds this engine from in another process (dask workers)."""
+        return [f.serialize() for f in self.functions], self.sizes
+
+    @classmethod
+    def deserialize(cls, data):
+        blobs, sizes = data
+        return cls([ca.Function.deserialize(b) for b in blobs], sizes)
+
+    @property
+    def compiled(self):
+        """Whether the C build is in use (else CasADi's virtual machine)."""
+        return self._run is not None
+
+    def run(self, x0, p, u=None, *, steps_per_period, count, k0=0, tangent=None, S0=None, lyapunov=False,
+            every=0, workers=1):
+        r"""Integrate lanes of trajectories over ``count`` grid steps from global step ``k0``.
+
+        Parameters
+        ----------
+        x0 : array (lanes, n)
+        p : array (lanes, n_p), or (lanes, periods, n_p) with one parameter vector per period touched
+        u : array (lanes, n_u), optional
+            Constant inputs (default zero).
+        steps_per_period : int
+            :math:`N`; the step is :math:`h = T(p)/N`.
+        count : int
+            Steps to take.
+        k0 : int or array (lanes,)
+            Global index of each lane's first step (its local time is ``(k0 % N) h``).
+        tangent : {None, "x", "xpu"}
+            Carry :math:`\partial x/\partial x_0`, or also :math:`\partial x/\partial(p, u)`.
+        S0 : array (lanes, n, columns), optional
+            The initial tangent (default the identity in the ``x`` columns, zero after them).
+        lyapunov : bool
+            Re-orthonormalise the tangent at each period end and sum :math:`\ln|R_{ii}|`.
+        every : int
+            Keep the state after every ``every`` steps (0: none).
+        workers : int
+            Threads over the lanes.
+
+        Returns
+        -------
+        Run
+        """
+        if tangent not in TANGENTS:
+            raise InputError(f"tangent: expected one of None, 'x', 'xpu', got {tangent!r}")
+        N, count, every = int(steps_per_period), int(count), int(every)
+        X = np.array(np.atleast_2d(x0), dtype=float, order="C")
+        lanes = X.shape[0]
+        K0 = np.ascontiguousarray(np.broadcast_to(np.asarray(k0, dtype=np.int_), (lanes,)))
+        P = np.ascontiguousarray(p, dtype=float)
+        if P.ndim == 1:
+            P = np.broadcast_to(P, (lanes, self.n_p)).copy()
+        p_periods = P.shape[1] if P.ndim == 3 else 0
+        periods = int(((K0 + count - 1) // N - K0 // N).max()) + 1
+        if p_periods and p_periods < periods:
+            raise InputError(f"p: {p_periods} parameter vectors per lane for {periods} periods")
+        U = np.zeros((lanes, self.n_u)) if u is None else np.ascontiguousarray(
+            np.broadcast_to(np.asarray(u, float).reshape(-1, self.n_u) if self.n_u else np.zeros((lanes, 0)),
+                            (lanes, self.n_u)))
+        nc = {None: 0, "x": self.n, "xpu": self.n + self.n_p + self.n_u}[tangent]
+        if nc:
+            S = np.zeros((lanes, self.n, nc)) if S0 is None else np.array(S0, dtype=float)
+            if S0 is None:
+                S[:, :, :self.n] = np.eye(self.n)
+            S = np.ascontiguousarray(S.transpose(0, 2, 1))  # column-major per lane
+        else:
+            S = np.zeros((lanes, 0))
+        logs = np.zeros((lanes, self.n))
+        n_samples = count // every if every > 0 else 0
+        samples = np.full((lanes, n_samples, self.n), np.nan)
+        quad = np.zeros((lanes, periods))
+        events = np.zeros(lanes, dtype=np.int_)
+        status = np.zeros(lanes, dtype=np.intc)
+        args = (N, K0, count, X, P, p_periods, U, S, nc, int(tangent == "xpu"), int(bool(lyapunov)), logs, every,
+                samples, quad, events, status)
+        if self._run is None:
+            self._fallback.run(lanes, *args)
+        else:
+            chunks = np.array_split(np.arange(lanes), max(1, min(int(workers), lanes)))
+            if len(chunks) == 1:
+                self._call(0, lanes, *args)
+            else:
+                with ThreadPoolExecutor(len(chunks)) as pool:
+                    list(pool.map(lambda c: self._call(c[0], c[-1] + 1, *args), chunks))
+        tan = S.reshape(lanes, nc, self.n).transpose(0, 2, 1) if nc else None
+        return Run(x=X, tangent=tan, samples=samples, quad=quad, logs=logs, events=events, status=status)
+
+    def _call(self, a, b, N, K0, count, X, P, p_periods, U, S, nc, sens, lyap, logs, every, samples, quad, events,
+              status):
+        def ptr(arr, cast=_D):
+            return arr[a:b].ctypes.data_as(cast) if arr.size else ctypes.cast(0, cast)
+
+        self._run(b - a, N, ptr(K0, _L), count, ptr(X), ptr(P), p_periods, ptr(U), ptr(S), nc, sens, lyap, ptr(logs), every,
+                  ptr(samples), ptr(quad), ptr(events, _L), ptr(status, _I), quad.shape[1])
+
+
+_ENGINES = {}
+_LOCK = threading.Lock()
+
+
+def engine(model):
+    """The :class:`Engine` of ``model``, built once per model (C when a compiler is there)."""
+    with _LOCK:
+        hit = _ENGINES.get(model)
+        if hit is None:
+            if len(_ENGINES) >= 32:
+                _ENGINES.pop(next(iter(_ENGINES)))
+            hit = _ENGINES[model] = Engine(*_functions(model))
+        return hit
+
+
+def _columns(v, k, m):
+    """A vector (k,) or k x m values as m rows of k."""
+    v = np.asarray(v, float)
+    return np.zeros((m, 0)) if k == 0 else np.broadcast_to(v.reshape(k, -1).T, (m, k))
+
+
+class Segments:
+    r"""Maps of segments of ``length`` grid steps (shooting segments, feedback holds), on :func:`engine`.
+
+    Each method takes the segments' start states ``X`` (n x m), their first global steps ``k0`` (m,),
+    the parameters ``p`` (n_p, or n_p x m) and the inputs ``u`` (n_u, or n_u x m), and returns the end
+    states ``xe`` (n x m) with, side by side per segment (n x n m, n x n_p m, n x n_u m), their Jacobians
+    :math:`G_j = \partial x_e/\partial x`, :math:`\partial x_e/\partial p`, :math:`\partial x_e/\partial u`.
+    A segment that blows up ends in NaN.
+    """
+
+    def __init__(self, model, steps_per_period, length, workers=1):
+        self.model, self.engine = model, engine(model)
+        self.steps_per_period, self.length, self.workers = int(steps_per_period), int(length), workers
+        s = model.symbolic
+        self._dT = ca.Function("dT", [s.param], [ca.jacobian(s.period_expr, s.param)])
+
+    def _run(self, X, k0, p, u, tangent=None, every=0):
+        X = np.asarray(X, float).reshape(self.engine.n, -1)
+        m = X.shape[1]
+        P, U = (_columns(v, k, m) for v, k in ((p, self.engine.n_p), (u, self.engine.n_u)))
+        r = self.engine.run(X.T, P, U, steps_per_period=self.steps_per_period, count=self.length, k0=k0,
+                            tangent=tangent, every=every, workers=self.workers)
+        bad = ~r.ok
+        if bad.any():
+            r.x[bad] = np.nan
+            if r.tangent is not None:
+                r.tangent[bad] = np.nan
+        return r
+
+    @staticmethod
+    def _side_by_side(blocks):
+        """(m, n, c) -> n x (c m): the blocks of the segments side by side."""
+        return np.concatenate(list(blocks), axis=1) if len(blocks) else np.zeros((blocks.shape[1], 0))
+
+    def end(self, X, k0, p, u):
+        return (self._run(X, k0, p, u).x.T,)
+
+    def jac(self, X, k0, p, u):
+        r = self._run(X, k0, p, u, "x")
+        return r.x.T, self._side_by_side(r.tangent)
+
+    def sens(self, X, k0, p, u):
+        r"""With the parameter columns of the map between the grid instants :math:`t = kh(p)`,
+        :math:`h = T(p)/N`: :math:`\partial x_e/\partial p = S_p + f(t_e, x_e)\,\partial t_e/\partial p -
+        G f(t_s, x_s)\,\partial t_s/\partial p` (the tangent :math:`S_p` is taken at fixed times)."""
+        r = self._run(X, k0, p, u, "xpu")
+        n, n_p, N = self.engine.n, self.engine.n_p, self.steps_per_period
+        X = np.asarray(X, float).reshape(n, -1)
+        m = X.shape[1]
+        S = r.tangent
+        P, U = (_columns(v, k, m).T for v, k in ((p, n_p), (u, self.engine.n_u)))
+        ks = np.broadcast_to(np.asarray(k0) % N, (m,)).astype(float)
+        Gp = S[:, :, n:n + n_p].copy()
+        rhs = self.model.functions.rhs
+        for j in range(m):
+            dh = np.array(self._dT(P[:, j])).ravel() / N
+            T = self.model.excitation_period(P[:, j])
+            h = T / N
+            f_s = np.array(rhs(ks[j] * h, X[:, j], P[:, j], U[:, j])).ravel()
+            f_e = np.array(rhs((ks[j] + self.length) * h, r.x[j], P[:, j], U[:, j])).ravel()
+            Gp[j] += np.outer(f_e, (ks[j] + self.length) * dh) - S[j, :, :n] @ np.outer(f_s, ks[j] * dh)
+        return (r.x.T, self._side_by_side(S[:, :, :n]), self._side_by_side(Gp), self._side_by_side(S[:, :, n + n_p:]))
+
+    def path(self, X, k0, p, u):
+        """The states after each step: n x (m length)."""
+        r = self._run(X, k0, p, u, every=1)
+        return (r.samples.reshape(-1, self.engine.n).T,)

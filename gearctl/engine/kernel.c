@@ -1,0 +1,329 @@
+/* gearctl engine kernel: fixed-step RK4 over excitation periods with exact events.
+ *
+ * Included after the CasADi-generated model functions (same translation unit, so the compiler
+ * inlines them) and after the size macros NX, NP, NU, NG, NE, NJ, NW (see gearctl/engine/build.py):
+ *
+ *   gc_e  (t, p, tm)                -> E                the time-and-parameter parts of the field
+ *   gc_f  (E, t, x, p, u, sig, tm)  -> f, y2            the mode-frozen field and the squared output
+ *   gc_fa (E, t, x, p, u, sig, tm)  -> f, y2, A         ... with A = df/dx
+ *   gc_fs (t, x, p, u, sig, tm)     -> f, y2, A, B      ... with B = df/d(p, u), E computed inside
+ *   gc_g  (t, x, p, u)              -> g                the state switching functions
+ *   gc_T  (p)                       -> T                the excitation period
+ *   gc_j  (p)                       -> J (3 x NJ)       rate, phase at t = 0, jump phase of each jump in time
+ *
+ * One step of the grid (h = T/N, local time t_k = k h within each period) is split
+ *   - at the jumps in time that fall inside it (known from gc_j), and
+ *   - at every sign change of a switching function g_i over the step, located to machine precision on
+ *     the step's own map (Illinois regula falsi on theta -> g_i(t + theta dt, RK4(x, theta dt))),
+ * and every piece is one classical RK4 step of the field frozen in that piece's mode (sides sig_i,
+ * jumps selected at the piece's midpoint tm), which is smooth there: steps without an event cost one
+ * RK4 step, with the time parts E read from a table built once per period. Tangents S (columns: d/dx0,
+ * and with sensitivities d/dp, d/du) are carried through the same pieces by the variational RK4 step;
+ * the field is continuous across a switching, so the saltation matrix is the identity.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define NC_MAX (NX + NP + NU)
+#define INLINE static inline __attribute__((always_inline))
+#define MAX_JUMPS 256
+#define MAX_EVENTS_PER_STEP 16
+
+typedef struct {
+  const double *p, *u;
+  double sig[NG > 0 ? NG : 1];
+  double w[NW];
+} lane_t;
+
+INLINE void call_e(lane_t *L, double t, double tm, double *E) {
+  const double *arg[3] = {&t, L->p, &tm};
+  double *res[1] = {E};
+  gc_e(arg, res, 0, L->w, 0);
+}
+
+INLINE void call_f(lane_t *L, const double *E, double t, const double *x, double tm, double *f, double *y2,
+                   double *A) {
+  const double *arg[7] = {E, &t, x, L->p, L->u, L->sig, &tm};
+  double *res[3] = {f, y2, A};
+  if (A) gc_fa(arg, res, 0, L->w, 0);
+  else gc_f(arg, res, 0, L->w, 0);
+}
+
+INLINE void call_fs(lane_t *L, double t, const double *x, double tm, double *f, double *y2, double *A, double *B) {
+  const double *arg[6] = {&t, x, L->p, L->u, L->sig, &tm};
+  double *res[4] = {f, y2, A, B};
+  gc_fs(arg, res, 0, L->w, 0);
+}
+
+INLINE void call_g(lane_t *L, double t, const double *x, double *g) {
+#if NG > 0
+  const double *arg[4] = {&t, x, L->p, L->u};
+  double *res[1] = {g};
+  gc_g(arg, res, 0, L->w, 0);
+#endif
+}
+
+/* Stage derivative of the tangent: K = A S (+ B in the parameter columns). */
+INLINE void tangent_rate(const double *A, const double *B, const double *S, int nc, double *K) {
+  for (int c = 0; c < nc; c++)
+    for (int i = 0; i < NX; i++) {
+      double s = 0;
+      for (int j = 0; j < NX; j++) s += A[i + NX * j] * S[j + NX * c];
+      if (B && c >= NX) s += B[i + NX * (c - NX)];
+      K[i + NX * c] = s;
+    }
+}
+
+/* One RK4 piece of length dt from (t, x) in the lane's frozen mode. E3 (3 x NE: at t, t + dt/2, t + dt)
+ * may be given (the table), else the time parts are computed. S (NX x nc) is advanced in place when nc > 0;
+ * sens: the columns after the first NX are d/d(p, u) (direct path, gc_fs). */
+INLINE void rk4_piece(lane_t *L, const double *E3, double t, double dt, double tm, const double *x, double *x1,
+                      double *q, double *S, const int nc, const int sens) {
+  double Eb[3 * (NE > 0 ? NE : 1)];
+  const double *E = E3;
+  if (!E && !sens) {
+    call_e(L, t, tm, Eb);
+    call_e(L, t + 0.5 * dt, tm, Eb + NE);
+    call_e(L, t + dt, tm, Eb + 2 * NE);
+    E = Eb;
+  }
+  double k1[NX], k2[NX], k3[NX], k4[NX], xs[NX], y1, y2, y3, y4;
+  double A[NX * NX], B[NX * (NP + NU) > 0 ? NX * (NP + NU) : 1];
+  double K1[NX * NC_MAX], K2[NX * NC_MAX], K3[NX * NC_MAX], K4[NX * NC_MAX], Ss[NX * NC_MAX];
+  const double hh = 0.5 * dt, h6 = dt * (1.0 / 6.0);
+/* one stage: the field at (ts, xs) (and the tangent's rate at Ss) */
+#define STAGE(k, y, K, ts, ei, Sin)                                              \
+  if (sens) call_fs(L, ts, xs, tm, k, &y, A, B);                                 \
+  else call_f(L, E + (ei) * NE, ts, xs, tm, k, &y, nc ? A : 0);                  \
+  if (nc) tangent_rate(A, sens ? B : 0, Sin, nc, K);
+  for (int i = 0; i < NX; i++) xs[i] = x[i];
+  STAGE(k1, y1, K1, t, 0, S)
+  for (int i = 0; i < NX; i++) xs[i] = x[i] + hh * k1[i];
+  for (int i = 0; i < NX * nc; i++) Ss[i] = S[i] + hh * K1[i];
+  STAGE(k2, y2, K2, t + hh, 1, Ss)
+  for (int i = 0; i < NX; i++) xs[i] = x[i] + hh * k2[i];
+  for (int i = 0; i < NX * nc; i++) Ss[i] = S[i] + hh * K2[i];
+  STAGE(k3, y3, K3, t + hh, 1, Ss)
+  for (int i = 0; i < NX; i++) xs[i] = x[i] + dt * k3[i];
+  for (int i = 0; i < NX * nc; i++) Ss[i] = S[i] + dt * K3[i];
+  STAGE(k4, y4, K4, t + dt, 2, Ss)
+#undef STAGE
+  for (int i = 0; i < NX; i++) x1[i] = x[i] + h6 * (k1[i] + 2 * (k2[i] + k3[i]) + k4[i]);
+  *q += h6 * (y1 + 2 * (y2 + y3) + y4);
+  for (int i = 0; i < NX * nc; i++) S[i] += h6 * (K1[i] + 2 * (K2[i] + K3[i]) + K4[i]);
+}
+
+/* Index of the first switching function whose sign at g disagrees with its side, or -1. */
+INLINE int crossed(const lane_t *L, const double *g) {
+  for (int i = 0; i < NG; i++)
+    if ((L->sig[i] > 0 && g[i] < 0) || (L->sig[i] < 0 && g[i] > 0)) return i;
+  return -1;
+}
+
+/* The fraction theta in (0, 1] of the piece at which g_i first reaches zero along the piece's own RK4 map
+ * (Illinois regula falsi, to machine precision). ga, gb: g_i at the ends. */
+static double locate(lane_t *L, int i, double t, double dt, double tm, const double *x, double ga, double gb) {
+  double a = 0.0, fa = ga, b = 1.0, fb = gb, th = 1.0, x1[NX], q, g[NG > 0 ? NG : 1];
+  for (int it = 0; it < 60; it++) {
+    th = b - fb * (b - a) / (fb - fa);
+    if (!(th > a && th < b)) th = 0.5 * (a + b);
+    q = 0;
+    rk4_piece(L, 0, t, th * dt, tm, x, x1, &q, 0, 0, 0);
+    call_g(L, t + th * dt, x1, g);
+    double f = g[i];
+    if (f == 0.0) return th;
+    if ((f > 0) == (fb > 0)) { b = th; fb = f; fa *= 0.5; }
+    else { a = b; fa = fb; b = th; fb = f; }
+    if (fabs(b - a) <= 4e-16 * (1.0 + fabs(b))) break;
+  }
+  return b; /* the end of the bracket on the new side */
+}
+
+/* Integrate [t, t + dt] in the lane's smooth time piece, splitting at the switchings. */
+INLINE int piece(lane_t *L, const double *E3, double t, double dt, double tm, double *x, double *q, double *S,
+                 int nc, int sens, long *events) {
+  double x1[NX], g[NG > 0 ? NG : 1], ga[NG > 0 ? NG : 1], S0[NX * NC_MAX];
+  double done = 0.0;
+  int use_table = E3 != 0;
+  for (int ev = 0; ev <= MAX_EVENTS_PER_STEP; ev++) {
+    double rest = dt - done, q1 = 0;
+    if (nc) memcpy(S0, S, sizeof(double) * NX * nc);
+    rk4_piece(L, use_table ? E3 : 0, t + done, rest, tm, x, x1, &q1, S0, nc, sens);
+    int i = -1;
+    if (NG > 0) {
+      call_g(L, t + dt, x1, g);
+      i = crossed(L, g);
+    }
+    if (i < 0) {
+      memcpy(x, x1, sizeof(double) * NX);
+      if (nc) memcpy(S, S0, sizeof(double) * NX * nc);
+      *q += q1;
+      return 0;
+    }
+    /* the earliest crossing among those that crossed */
+    call_g(L, t + done, x, ga);
+    double th = 2.0;
+    int first = -1;
+    for (int j = 0; j < NG; j++) {
+      if (!((L->sig[j] > 0 && g[j] < 0) || (L->sig[j] < 0 && g[j] > 0))) continue;
+      double tj = locate(L, j, t + done, rest, tm, x, ga[j], g[j]);
+      if (tj < th) { th = tj; first = j; }
+    }
+    q1 = 0;
+    rk4_piece(L, 0, t + done, th * rest, tm, x, x1, &q1, S, nc, sens);
+    memcpy(x, x1, sizeof(double) * NX);
+    *q += q1;
+    L->sig[first] = -L->sig[first];
+    done += th * rest;
+    use_table = 0;
+    (*events)++;
+    if (done >= dt * (1 - 1e-15)) return 0;
+  }
+  return 1; /* too many events in one step */
+}
+
+static int cmp_double(const void *a, const void *b) {
+  double d = *(const double *)a - *(const double *)b;
+  return (d > 0) - (d < 0);
+}
+
+/* The jump instants in (0, T) of the local time, sorted; returns their number. */
+static int jumps_in_period(lane_t *L, double T, double *out) {
+  int n = 0;
+#if NJ > 0
+  double J[3 * NJ];
+  const double *arg[1] = {L->p};
+  double *res[1] = {J};
+  gc_j(arg, res, 0, L->w, 0);
+  const double twopi = 6.283185307179586;
+  for (int j = 0; j < NJ; j++) {
+    double rate = J[3 * j], c = J[3 * j + 1], ph = J[3 * j + 2];
+    if (rate == 0) continue;
+    double lo = rate > 0 ? c : c + rate * T, hi = rate > 0 ? c + rate * T : c; /* theta over [0, T] */
+    for (double m = ceil(lo / twopi - ph); m <= floor(hi / twopi - ph) && n < MAX_JUMPS; m++) {
+      double tj = (twopi * (m + ph) - c) / rate;
+      if (tj > 0 && tj < T) out[n++] = tj;
+    }
+  }
+  qsort(out, n, sizeof(double), cmp_double);
+#endif
+  return n;
+}
+
+static void period_of(lane_t *L, double *T) {
+  const double *arg[1] = {L->p};
+  double *res[1] = {T};
+  gc_T(arg, res, 0, L->w, 0);
+}
+
+/* Modified Gram-Schmidt of the NX x NX tangent in place; adds ln|R_ii| to logs. */
+static void renormalise(double *S, double *logs) {
+  for (int c = 0; c < NX; c++) {
+    double *v = S + NX * c;
+    for (int d = 0; d < c; d++) {
+      const double *e = S + NX * d;
+      double dot = 0;
+      for (int i = 0; i < NX; i++) dot += e[i] * v[i];
+      for (int i = 0; i < NX; i++) v[i] -= dot * e[i];
+    }
+    double r = 0;
+    for (int i = 0; i < NX; i++) r += v[i] * v[i];
+    r = sqrt(r);
+    logs[c] += log(r);
+    for (int i = 0; i < NX; i++) v[i] /= r;
+  }
+}
+
+/* Integrate `lanes` independent trajectories over `count` grid steps, lane l from global step K0[l] (N steps
+ * per period; the j-th period it touches uses the parameters P + NP * (l * p_periods + j) when p_periods > 0,
+ * else P + NP * l). quad has `periods` entries per lane. Per lane, in and out: X (NX), S (NX x nc, column-major; nc = 0: no tangent), logs (NX).
+ * Out: samples (every `every` steps: NX each), quad (per period touched: the integral of y^2), events,
+ * status (0 ok, 1 blow-up, 2 too many events in one step). lyap: renormalise S at each period end. */
+INLINE void run_lane(long l, long N, const long *K0, long count, double *X, const double *P, long p_periods,
+                     const double *U, double *S, const long nc, const int sens, int lyap, double *logs, long every,
+                     double *samples, double *quad, long *events, int *status, double *table, long periods,
+                     long n_samples) {
+    lane_t L;
+    const long k0 = K0[l];
+    double *x = X + NX * l, *Sl = nc ? S + NX * nc * l : 0, g[NG > 0 ? NG : 1], jt[MAX_JUMPS];
+    double q = 0, T = 0, h = 0;
+    int nj = 0, stat = 0;
+    long ev = 0, j_prev = -1;
+    L.u = U + NU * l;
+    L.p = P + NP * (p_periods > 0 ? l * p_periods : l);
+    long i = k0 % N, j = 0, until_sample = every; /* local step, period (from the first), steps to a sample */
+    for (long done = 1; done <= count; done++) {
+      if (j != j_prev) { /* a new period: its parameters, period, jumps and table */
+        if (j_prev >= 0 || p_periods > 0) L.p = P + NP * (p_periods > 0 ? l * p_periods + j : l);
+        int same = j_prev >= 0 && p_periods == 0; /* the same parameters: the same period and table */
+        if (!same) {
+          period_of(&L, &T);
+          h = T / N;
+          nj = jumps_in_period(&L, T, jt);
+        }
+        for (long s = 0; s < N && !same; s++) {
+          double tk = s * h, tm = tk + 0.5 * h;
+          call_e(&L, tk, tm, table + (3 * s) * NE);
+          call_e(&L, tm, tm, table + (3 * s + 1) * NE);
+          call_e(&L, tk + h, tm, table + (3 * s + 2) * NE);
+        }
+        if (j_prev < 0) {
+          call_g(&L, i * h, x, g);
+          for (int c = 0; c < NG; c++) L.sig[c] = g[c] < 0 ? -1.0 : 1.0;
+        }
+        j_prev = j;
+      }
+      double t0 = i * h, t1 = t0 + h;
+      /* the jumps in time strictly inside this step split it into smooth pieces */
+      int a = 0;
+      while (a < nj && jt[a] <= t0 + 1e-12 * h) a++;
+      if (a < nj && jt[a] < t1 - 1e-12 * h) {
+        double ta = t0;
+        while (ta < t1 && !stat) {
+          double tb = (a < nj && jt[a] < t1 - 1e-12 * h) ? jt[a++] : t1;
+          stat = piece(&L, 0, ta, tb - ta, 0.5 * (ta + tb), x, &q, Sl, nc, sens, &ev) ? 2 : 0;
+          ta = tb;
+        }
+      } else {
+        stat = piece(&L, sens ? 0 : table + 3 * i * NE, t0, h, t0 + 0.5 * h, x, &q, Sl, nc, sens, &ev) ? 2 : 0;
+      }
+      for (int c = 0; c < NX; c++)
+        if (!(fabs(x[c]) < 1e12)) stat = 1;
+      if (every > 0 && --until_sample == 0) {
+        memcpy(samples + NX * (l * n_samples + done / every - 1), x, sizeof(double) * NX);
+        until_sample = every;
+      }
+      if (i == N - 1 || done == count) {
+        quad[l * periods + j] = q;
+        q = 0;
+        if (lyap && nc && i == N - 1) renormalise(Sl, logs + NX * l);
+      }
+      if (stat) break;
+      if (++i == N) { i = 0; j++; }
+    }
+    events[l] = ev;
+    status[l] = stat;
+}
+
+__attribute__((visibility("default")))
+int gc_run(long lanes, long N, const long *K0, long count, double *X, const double *P, long p_periods, const double *U,
+           double *S, long nc, int sens, int lyap, double *logs, long every, double *samples, double *quad,
+           long *events, int *status, long periods) {
+  const long n_samples = every > 0 ? count / every : 0;
+  double *table = (double *)malloc(sizeof(double) * 3 * (size_t)N * (NE > 0 ? NE : 1));
+  if (!table) return -1;
+  for (long l = 0; l < lanes; l++) {
+    if (nc == 0)
+      run_lane(l, N, K0, count, X, P, p_periods, U, S, 0, 0, lyap, logs, every, samples, quad, events, status, table,
+               periods, n_samples);
+    else if (!sens)
+      run_lane(l, N, K0, count, X, P, p_periods, U, S, NX, 0, lyap, logs, every, samples, quad, events, status,
+               table, periods, n_samples);
+    else
+      run_lane(l, N, K0, count, X, P, p_periods, U, S, NC_MAX, 1, lyap, logs, every, samples, quad, events, status,
+               table, periods, n_samples);
+  }
+  free(table);
+  return 0;
+}
