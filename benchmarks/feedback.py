@@ -87,7 +87,7 @@ def _run_augmented(model, p, law, orbit, dz):
     lin = law.lin
     n, lag = lin.Phi.shape[0], law.lag
     history = [dz[i * n:(i + 1) * n][:, None] for i in range(lag + 1)]  # e_0, e_{-1}, ..., e_{-lag}
-    seg, _ = _hold_map(model, 256, lin.holds)
+    seg = _hold_map(model, 256, lin.holds)
     M, L = lin.G.shape[0], 256 // lin.holds
     x = orbit.state0[:, None] + history[0]
     out = [history[0]]
@@ -95,7 +95,7 @@ def _run_augmented(model, p, law, orbit, dz):
         e = x - lin.x_ref[:, j:j + 1]
         history = [e] + history[:lag] if j else history
         a = law.command(j, history).ravel()
-        x = np.array(seg(x, (j % lin.holds) * L, p, a)).reshape(-1, 1)
+        x = seg.end(x, (j % lin.holds) * L, p, a)[0].reshape(-1, 1)
         out.insert(0, x - lin.x_ref[:, (j + 1) % M:(j + 1) % M + 1])
     return np.vstack(out[: lag + 1]).ravel()
 

@@ -20,7 +20,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import markdown_table, options, write  # noqa: E402
 
 from gearctl.modelfile import load_model  # noqa: E402
-from gearctl.simulation import rk4_step, simulate  # noqa: E402
+from gearctl.simulation import simulate  # noqa: E402
+
+
+def rk4_step(f, t, x, h):
+    """One classical RK4 step of x' = f(t, x) (on CasADi symbols)."""
+    k1 = f(t, x)
+    k2 = f(t + h / 2, x + h / 2 * k1)
+    k3 = f(t + h / 2, x + h / 2 * k2)
+    k4 = f(t + h, x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def plain_rk4(model, p, x0, periods, n):

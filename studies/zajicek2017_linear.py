@@ -28,17 +28,17 @@ from common import markdown_table, options, write  # noqa: E402
 from gearctl import linear, plots  # noqa: E402
 from gearctl.modelfile import load_model  # noqa: E402
 from gearctl.orbits import Collocation, Shooting, find_orbit  # noqa: E402
-from gearctl.simulation import period_map, simulate  # noqa: E402
+from gearctl.engine import engine  # noqa: E402
+from gearctl.simulation import simulate  # noqa: E402
 
 
 def newton_shooting(model, overrides, steps):
-    """x = x - (M - I)^-1 (x_T(x) - x) with the AD monodromy of the period map (exact in 1 step here)."""
+    """x = x - (M - I)^-1 (x_T(x) - x) with the engine's monodromy (exact in 1 step here: the map is affine)."""
     p = model.parameter_values(overrides)
-    pm = period_map(model, steps, 64)
     x = np.zeros(len(model.states))
     for _ in range(3):
-        xT, M, _, _ = pm.sensitivity(x, p, 0)
-        x = x - np.linalg.solve(np.array(M) - np.eye(x.size), np.array(xT).ravel() - x)
+        run = engine(model).run(x[None], p, steps_per_period=steps, count=steps, tangent="x")
+        x = x - np.linalg.solve(run.tangent[0] - np.eye(x.size), run.x[0] - x)
     return x
 
 
