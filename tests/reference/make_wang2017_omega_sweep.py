@@ -1,0 +1,54 @@
+"""Build ``wang2017_omega_sweep.npz``: the event-aware DOP853 reference of the 201-value Omega sweep.
+
+Omega = linspace(0.5, 2.5, 201), wang2017 defaults otherwise, every value from rest,
+300 transient + 100 kept periods; stores the stroboscopic samples of both states, the
+detected period of each value (-1: none up to 32 at 1e-6) and the settings. Then checks the
+reference against itself on a few values, at ten times tighter and looser tolerances, and
+stores and prints those differences.
+Run: ``python tests/reference/make_wang2017_omega_sweep.py [--processes 2]`` (about 5-10 min on 2 cores).
+"""
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from wang2017_reference import ATOL, DEFAULTS, RTOL, detect_period, reference_sweep
+
+OUT = Path(__file__).with_name("wang2017_omega_sweep.npz")
+TRANSIENT, PERIODS, MAX_PERIOD, PERIOD_TOL = 300, 100, 32, 1e-6
+CHECK_VALUES = (0.6, 1.2, 1.45, 2.0, 2.5)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--processes", type=int, default=2)
+    args = ap.parse_args()
+    values = np.linspace(0.5, 2.5, 201)
+    t0 = time.perf_counter()
+    samples = reference_sweep(values, TRANSIENT, PERIODS, processes=args.processes)
+    elapsed = time.perf_counter() - t0
+    period = np.array([detect_period(s, MAX_PERIOD, PERIOD_TOL) or -1 for s in samples])
+    print(f"reference sweep: {elapsed:.1f} s on {args.processes} processes ({elapsed / len(values):.2f} s per value"
+          f" and process share); periodic values: {(period > 0).sum()} of {len(values)}")
+    checks = np.array(CHECK_VALUES)
+    index = [int(np.argmin(abs(values - v))) for v in checks]
+    tight = reference_sweep(values[index], TRANSIENT, PERIODS, RTOL / 10, ATOL / 10, processes=args.processes)
+    loose = reference_sweep(values[index], TRANSIENT, PERIODS, RTOL * 10, ATOL * 10, processes=args.processes)
+    d_tight = np.abs(tight - samples[index]).max(axis=(1, 2))
+    d_loose = np.abs(loose - samples[index]).max(axis=(1, 2))
+    print(f"{'Omega':>6} {'period':>6} {'|rtol 1e-13 - 1e-12|':>21} {'|rtol 1e-11 - 1e-12|':>21}")
+    for i, a, b in zip(index, d_tight, d_loose):
+        print(f"{values[i]:6.2f} {period[i]:6d} {a:21.2e} {b:21.2e}")
+    np.savez_compressed(
+        OUT, values=values, samples=samples, period=period, transient=TRANSIENT, periods=PERIODS,
+        rtol=RTOL, atol=ATOL, method="solve_ivp DOP853, one call per smooth piece (terminal events on x = +-b)",
+        max_period=MAX_PERIOD, period_tol=PERIOD_TOL, x0=np.zeros(2),
+        param_names=np.array(list(DEFAULTS)), param_values=np.array(list(DEFAULTS.values())),
+        check_values=values[index], check_tight=d_tight, check_loose=d_loose)
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
