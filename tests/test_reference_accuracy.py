@@ -1,0 +1,62 @@
+"""gearctl's default sweep and shooting against the stored event-aware DOP853 reference of wang2017.
+
+The references (``tests/reference/*.npz``, rebuilt by the ``make_*.py`` scripts there) are
+accurate to ~1e-11 (samples) and ~1e-12 (orbits, monodromies) by their own tolerance checks.
+These tests ask for 1e-7 on every stroboscopic sample of every periodic value of the
+201-value Omega sweep and 1e-8 on the orbits' state and multipliers: tighter than the
+engine's 64-step RK4 reaches today (~1e-6 at low Omega), so they are meant to fail until the
+engine does.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gearctl.orbits import Shooting, find_orbit
+from gearctl.sweep import sweep
+
+REFERENCE = Path(__file__).with_name("reference")
+
+
+@pytest.fixture(scope="module")
+def reference_sweep():
+    return dict(np.load(REFERENCE / "wang2017_omega_sweep.npz"))
+
+
+@pytest.fixture(scope="module")
+def default_sweep(wang, reference_sweep):
+    ref = reference_sweep
+    return sweep(wang, "Omega", ref["values"], start="fresh", transient=int(ref["transient"]),
+                 periods=int(ref["periods"]))
+
+
+def test_sweep_samples_match_reference_on_every_periodic_value(default_sweep, reference_sweep):
+    # Both runs start from rest and integrate the same transient, so the n-cycle is compared
+    # point by point, without a cyclic shift (benchmarks/peers/run.py checks that no periodic
+    # value of this sweep needs one).
+    ref = reference_sweep
+    errors = {}
+    for q, samples, n in zip(default_sweep.points, ref["samples"], ref["period"]):
+        if n > 0:
+            errors[q.value] = np.abs(q.poincare - samples).max()
+    worst = max(errors, key=errors.get)
+    bad = {v: e for v, e in errors.items() if e > 1e-7}
+    assert not bad, (f"{len(bad)} of {len(errors)} periodic values off by more than 1e-7; worst "
+                     f"Omega = {worst:.2f}: {errors[worst]:.2e}")
+
+
+def test_sweep_periods_match_reference(default_sweep, reference_sweep):
+    ref = reference_sweep
+    wrong = [(q.value, q.period, int(n)) for q, n in zip(default_sweep.points, ref["period"])
+             if n > 0 and q.period != n]
+    assert not wrong, f"(Omega, gearctl period, reference period): {wrong}"
+
+
+@pytest.mark.parametrize("index", range(4))
+def test_shooting_orbit_and_multipliers_match_reference(wang, index):
+    ref = np.load(REFERENCE / "wang2017_orbits.npz")
+    orbit = find_orbit(wang, {"Omega": float(ref["omega"][index])}, method=Shooting())
+    err_x = np.abs(orbit.state0 - ref["state0"][index]).max()
+    err_mu = np.abs(np.sort_complex(orbit.multipliers) - ref["multipliers"][index]).max()
+    assert err_x <= 1e-8 and err_mu <= 1e-8, f"|state0 error| = {err_x:.2e}, |multiplier error| = {err_mu:.2e}"
