@@ -8,6 +8,7 @@ engine's 64-step RK4 reaches today (~1e-6 at low Omega), so they are meant to fa
 engine does.
 """
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,8 @@ from gearctl.orbits import Shooting, find_orbit
 from gearctl.sweep import sweep
 
 REFERENCE = Path(__file__).with_name("reference")
+sys.path.insert(0, str(REFERENCE))
+from wang2017_reference import cycle_distance  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -32,14 +35,15 @@ def default_sweep(wang, reference_sweep):
 
 
 def test_sweep_samples_match_reference_on_every_periodic_value(default_sweep, reference_sweep):
-    # Both runs start from rest and integrate the same transient, so the n-cycle is compared
-    # point by point, without a cyclic shift (benchmarks/peers/run.py checks that no periodic
-    # value of this sweep needs one).
+    # Up to a shift of the n-cycle: both runs start from rest with the same transient, but at
+    # Omega = 1.64-1.77 the transient is chaotic and which point of the P4/P8 cycle it reaches at
+    # t = 301T changes with errors of 1e-9 (Numba RK4 at 128 steps: 1.68, 1.69, 1.71, 1.73; at
+    # 512 steps: 1.73); benchmarks/peers/run.py prints where the shift is needed.
     ref = reference_sweep
     errors = {}
     for q, samples, n in zip(default_sweep.points, ref["samples"], ref["period"]):
         if n > 0:
-            errors[q.value] = np.abs(q.poincare - samples).max()
+            errors[q.value] = cycle_distance(q.poincare, samples, n)
     worst = max(errors, key=errors.get)
     bad = {v: e for v, e in errors.items() if e > 1e-7}
     assert not bad, (f"{len(bad)} of {len(errors)} periodic values off by more than 1e-7; worst "

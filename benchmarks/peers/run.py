@@ -58,7 +58,7 @@ def sample_errors(samples, ref):
     for v, s, r, n in zip(ref["values"], samples, ref["samples"], ref["period"]):
         if n > 0:
             direct[v] = np.abs(s - r).max()
-            shifted[v] = min(np.abs(np.roll(s, j, axis=1)[:, n:] - r[:, n:]).max() for j in range(n))
+            shifted[v] = reference.cycle_distance(s, r, n)
     return direct, shifted
 
 

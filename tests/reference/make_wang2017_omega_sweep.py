@@ -3,8 +3,9 @@
 Omega = linspace(0.5, 2.5, 201), wang2017 defaults otherwise, every value from rest,
 300 transient + 100 kept periods; stores the stroboscopic samples of both states, the
 detected period of each value (-1: none up to 32 at 1e-6) and the settings. Then checks the
-reference against itself on a few values, at ten times tighter and looser tolerances, and
-stores and prints those differences.
+reference against itself on a few values, at ten times tighter and looser tolerances (up to
+a shift of the n-cycle: at Omega = 1.73 the transient is chaotic), and stores and prints those
+differences.
 Run: ``python tests/reference/make_wang2017_omega_sweep.py [--processes 2]`` (about 5-10 min on 2 cores).
 """
 
@@ -14,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from wang2017_reference import ATOL, DEFAULTS, RTOL, detect_period, reference_sweep
+from wang2017_reference import ATOL, DEFAULTS, RTOL, cycle_distance, detect_period, reference_sweep
 
 OUT = Path(__file__).with_name("wang2017_omega_sweep.npz")
 TRANSIENT, PERIODS, MAX_PERIOD, PERIOD_TOL = 300, 100, 32, 1e-6
-CHECK_VALUES = (0.6, 1.2, 1.45, 2.0, 2.5)
+CHECK_VALUES = (0.6, 1.2, 1.45, 1.73, 2.0, 2.5)
 
 
 def main():
@@ -36,8 +37,8 @@ def main():
     index = [int(np.argmin(abs(values - v))) for v in checks]
     tight = reference_sweep(values[index], TRANSIENT, PERIODS, RTOL / 10, ATOL / 10, processes=args.processes)
     loose = reference_sweep(values[index], TRANSIENT, PERIODS, RTOL * 10, ATOL * 10, processes=args.processes)
-    d_tight = np.abs(tight - samples[index]).max(axis=(1, 2))
-    d_loose = np.abs(loose - samples[index]).max(axis=(1, 2))
+    d_tight, d_loose = (np.array([cycle_distance(a, samples[i], max(period[i], 1)) for a, i in zip(other, index)])
+                        for other in (tight, loose))
     print(f"{'Omega':>6} {'period':>6} {'|rtol 1e-13 - 1e-12|':>21} {'|rtol 1e-11 - 1e-12|':>21}")
     for i, a, b in zip(index, d_tight, d_loose):
         print(f"{values[i]:6.2f} {period[i]:6d} {a:21.2e} {b:21.2e}")

@@ -19,7 +19,7 @@ the monodromy :math:`M = \partial x(T)/\partial x(0)` follows from the variation
 :math:`c = |s|`, integrated with the state through the same pieces.
 
 This file is self-contained (NumPy and SciPy only) so the stored reference can be rebuilt
-from ``tests/reference`` alone; ``benchmarks/peers/reference.py`` imports it.
+from ``tests/reference`` alone; ``benchmarks/peers/reference.py`` and the accuracy tests import it.
 """
 
 import math
@@ -112,6 +112,16 @@ def detect_period(samples, max_period=32, tol=1e-6):
         if np.abs(samples[:, n:] - samples[:, :-n]).max() <= scale:
             return n
     return None
+
+
+def cycle_distance(a, b, period):
+    r"""Largest difference of sample sequences ``a``, ``b`` ``(states, M)`` of a period-``n`` response, up to a shift.
+
+    :math:`\min_{0 \le j < n} \max_{k \ge n} |a_{k-j} - b_k|`: which point of the n-cycle the
+    response reaches at :math:`t = (N+1)T` is itself sensitive where the transient is chaotic
+    (wang2017 at Omega = 1.64-1.77, before its P4 and P8 windows settle).
+    """
+    return min(np.abs(np.roll(a, j, axis=1)[:, period:] - b[:, period:]).max() for j in range(period))
 
 
 def _sweep_one(args):
