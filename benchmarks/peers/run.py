@@ -36,14 +36,16 @@ from gearctl.sweep import sweep
 ROOT = reference.REFERENCE_DIR.parents[1]
 
 
-def timed(fn, repeat):
-    """``(times, result)``: wall times of ``repeat`` calls and the last result."""
-    times = []
+def timed(runs, repeat):
+    """``[(name, times, last result)]`` for ``runs = [(name, fn)]``, the calls interleaved round-robin
+    ``repeat`` times (so a change of the machine's load hits every implementation alike)."""
+    times, out = {name: [] for name, _ in runs}, {}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return np.array(times), out
+        for name, fn in runs:
+            t0 = time.perf_counter()
+            out[name] = fn()
+            times[name].append(time.perf_counter() - t0)
+    return [(name, np.array(times[name]), out[name]) for name, _ in runs]
 
 
 def spread(times, scale=1.0, digits=3):
@@ -86,20 +88,21 @@ def sweeps(model, ref, repeat):
             ("numba 128 steps, 1 thread", lambda: numba_run(128, False)),
             ("numba 128 steps, parallel", lambda: numba_run(128, True)),
             ("numba 64 steps, 1 thread", lambda: numba_run(64, False))]
-    results = [(name, *timed(fn, repeat)) for name, fn in runs]
+    results = timed(runs, repeat)
     base = np.median(results[2][1])
     print(f"\n{'implementation':28s} {'ms per value [range]':>26} {'ns per RK4 step':>16} {'worst error':>11}"
-          f" {'at Omega':>8} {'wrong P':>7} {'ratio':>6}")
+          f" {'at Omega':>8} {'wrong P':>7} {'ratio':>6}  cycle shift needed at Omega")
     for name, times, (samples, periods, N) in results:
         direct, shifted = sample_errors(samples, ref)
-        worst = max(direct, key=direct.get)
+        worst = max(shifted, key=shifted.get)
         wrong = sum(p != n for p, n in zip(periods, ref["period"]) if n > 0)
-        needs_shift = [v for v in direct if direct[v] > 1e-6 >= shifted[v]]
+        needs_shift = " ".join(f"{v:.2f}" for v in direct if direct[v] > 1e-6 >= shifted[v])
         print(f"{name:28s} {spread(times, 1e3 / len(values)):>26} "
-              f"{np.median(times) / (steps_total * N) * 1e9:16.1f} {direct[worst]:11.2e} {worst:8.2f} {wrong:7d}"
-              f" {np.median(times) / base:6.2f}" + (f"  (cycle shift needed at {needs_shift})" if needs_shift else ""))
-    print(f"ratio = time / numba 128 steps 1 thread; errors over the {int((ref['period'] > 0).sum())} values the "
-          f"reference calls periodic (wrong P: detected period differs)")
+              f"{np.median(times) / (steps_total * N) * 1e9:16.1f} {shifted[worst]:11.2e} {worst:8.2f} {wrong:7d}"
+              f" {np.median(times) / base:6.2f}  {needs_shift}")
+    print(f"ratio = time / numba 128 steps 1 thread; worst error: largest sample difference up to a shift of the "
+          f"n-cycle over the {int((ref['period'] > 0).sum())} values the reference calls periodic; wrong P: values "
+          f"where the detected period differs")
 
 
 def orbits(model, ref, repeat):
@@ -118,7 +121,7 @@ def orbits(model, ref, repeat):
             return x0, M
 
         gearctl_run()
-        rows = [(name, *timed(fn, max(repeat, 5))) for name, fn in (("gearctl", gearctl_run), ("numba", numba_run))]
+        rows = timed([("gearctl", gearctl_run), ("numba", numba_run)], max(repeat, 5))
         for name, times, (x0, M) in rows:
             mu = np.sort_complex(np.linalg.eigvals(M))
             print(f"{Om:6.2f} {name:>16} {spread(times, 1e6, 1):>30} {np.abs(x0 - ref['state0'][i]).max():8.1e}"
@@ -132,9 +135,10 @@ def command_line(ref, repeat, stride):
     cmd = [sys.executable, "-m", "gearctl", "sweep", "wang2017", "--param", "Omega", "--values", "0.5:2.5:201",
            "--start", "fresh", "--json"]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
-    cli, _ = timed(lambda: subprocess.run(cmd, env=env, check=True, capture_output=True), repeat)
     subset = np.arange(0, len(values), stride)
-    sp, samples = timed(lambda: reference.reference_sweep(values[subset], rtol=1e-10, atol=1e-12), repeat)
+    (_, cli, _), (_, sp, samples) = timed(
+        [("cli", lambda: subprocess.run(cmd, env=env, check=True, capture_output=True)),
+         ("scipy", lambda: reference.reference_sweep(values[subset], rtol=1e-10, atol=1e-12))], repeat)
     direct, _ = sample_errors(samples, {k: ref[k][subset] for k in ("values", "samples", "period")})
     per_cli, per_sp = np.median(cli) / len(values), np.median(sp) / len(subset)
     print(f"\n{' '.join(cmd[2:])} (subprocess, imports included):\n"

@@ -6,7 +6,8 @@ detected period of each value (-1: none up to 32 at 1e-6) and the settings. Then
 reference against itself on a few values, at ten times tighter and looser tolerances (up to
 a shift of the n-cycle: at Omega = 1.73 the transient is chaotic), and stores and prints those
 differences.
-Run: ``python tests/reference/make_wang2017_omega_sweep.py [--processes 2]`` (about 5-10 min on 2 cores).
+Run: ``python tests/reference/make_wang2017_omega_sweep.py [--processes 2] [--check-only]`` (about 7 min on
+2 cores; ``--check-only`` keeps the stored samples and redoes only the tolerance check, 1 min).
 """
 
 import argparse
@@ -25,14 +26,19 @@ CHECK_VALUES = (0.6, 1.2, 1.45, 1.73, 2.0, 2.5)
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--check-only", action="store_true", help="keep the stored samples, redo the tolerance check")
     args = ap.parse_args()
     values = np.linspace(0.5, 2.5, 201)
-    t0 = time.perf_counter()
-    samples = reference_sweep(values, TRANSIENT, PERIODS, processes=args.processes)
-    elapsed = time.perf_counter() - t0
+    if args.check_only:
+        samples = np.load(OUT)["samples"]
+    else:
+        t0 = time.perf_counter()
+        samples = reference_sweep(values, TRANSIENT, PERIODS, processes=args.processes)
+        elapsed = time.perf_counter() - t0
+        print(f"reference sweep: {elapsed:.1f} s on {args.processes} processes ({elapsed / len(values):.2f} s per"
+              f" value and process share)")
     period = np.array([detect_period(s, MAX_PERIOD, PERIOD_TOL) or -1 for s in samples])
-    print(f"reference sweep: {elapsed:.1f} s on {args.processes} processes ({elapsed / len(values):.2f} s per value"
-          f" and process share); periodic values: {(period > 0).sum()} of {len(values)}")
+    print(f"periodic values: {(period > 0).sum()} of {len(values)}")
     checks = np.array(CHECK_VALUES)
     index = [int(np.argmin(abs(values - v))) for v in checks]
     tight = reference_sweep(values[index], TRANSIENT, PERIODS, RTOL / 10, ATOL / 10, processes=args.processes)
