@@ -18,8 +18,8 @@ repeated if that one crosses again). The field is continuous, so the saltation m
 identity and the tangent :math:`\Phi` is the variational RK4 of the same (sub-)steps,
 :math:`\Phi' = A\Phi`, :math:`A = [[0, 1], [-|s|(1 + \epsilon\cos\Omega t), -2\zeta]]`.
 
-Lyapunov exponents: over kept period :math:`k`, :math:`\Phi_k Q_{k-1} = Q_k R_k` (Gram-Schmidt
-QR) and :math:`\lambda_i = \sum_k \ln R_k[i, i] / (M T)`; their sum is :math:`-2\zeta`.
+Lyapunov exponents: over kept period :math:`k = 1..m`, :math:`\Phi_k Q_{k-1} = Q_k R_k` (Gram-Schmidt
+QR) and :math:`\lambda_i = \sum_k \ln R_k[i, i] / (m T)`; their sum is :math:`-2\zeta` up to RK4's error.
 
 Benchmark-only: Numba is the ``bench`` extra and never imported by ``gearctl``.
 """
@@ -48,6 +48,7 @@ def _deriv(x, v, p0, p1, p2, p3, c, s, prm, Om2):
 
 @njit(cache=True)
 def _axpy(z, a, k):
+    """``z + a k`` for 6-tuples."""
     return (z[0] + a * k[0], z[1] + a * k[1], z[2] + a * k[2], z[3] + a * k[3], z[4] + a * k[4], z[5] + a * k[5])
 
 
@@ -74,18 +75,18 @@ def _substep(z, tau, h, s, prm, Omega):
 @njit(cache=True)
 def _crossing(z, tau, h, s, bound, prm, Omega):
     r"""Fraction :math:`\theta` of the step where :math:`x_{RK4}(\theta h) = ` ``bound`` (field of region ``s``)."""
-    lo, hi = 0.0, 1.0
-    glo, ghi = z[0] - bound, _substep(z, tau, h, s, prm, Omega)[0] - bound
-    a, ga, th, gt = lo, glo, hi, ghi
+    lo, hi = 0.0, 1.0  # the bracket; g(lo) has the sign of glo
+    glo = z[0] - bound
+    a, ga, th, gt = lo, glo, hi, _substep(z, tau, h, s, prm, Omega)[0] - bound  # the secant's last two
     for _ in range(60):
         new = th - gt * (th - a) / (gt - ga) if gt != ga else 0.5 * (lo + hi)
         if not lo < new < hi:
             new = 0.5 * (lo + hi)
         gn = _substep(z, tau, new * h, s, prm, Omega)[0] - bound
         if (gn < 0.0) == (glo < 0.0):
-            lo, glo = new, gn
+            lo = new
         else:
-            hi, ghi = new, gn
+            hi = new
         done = abs(new - th) <= 1e-15 or gn == 0.0
         a, ga, th, gt = th, gt, new, gn
         if done:
