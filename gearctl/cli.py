@@ -12,6 +12,7 @@ numerical failure exits 1. Heavy modules are imported inside the commands, so
 """
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -193,7 +194,8 @@ def cmd_sweep(args):
                     key=lambda q: abs(q.value - v), default=None)
             if q is not None:  # the branch's attractor: continue from its final state (at t = kT)
                 sim = simulate(model, {**overrides, args.param: q.value}, x0=q.final, transient=0,
-                               periods=min(args.periods, 50), steps_per_period=max(args.steps, 64))
+                               periods=min(args.periods, 50), steps_per_period=max(args.steps, 64),
+                               samples_per_period=math.gcd(max(args.steps, 64), 64))
                 plots.save(plots.phase_portrait(sim), out / f"phase_{args.param}_{q.value:.6g}.png")
     lines = [f"{model.name}: {res.param} sweep, {len(res.values)} values, {res.options['start']} start, "
              f"{res.computed} computed + {res.reused} reused in {res.elapsed_s:.2f} s",
@@ -526,7 +528,7 @@ def build_parser():
                    help="initial state (default zero); repeat for several; write --x0=-1,0 for negatives")
     p.add_argument("--transient", type=_count, default=300, metavar="N", help="periods discarded per value (default 300)")
     p.add_argument("--periods", type=_count, default=100, metavar="M", help="periods kept per value (default 100)")
-    p.add_argument("--steps", type=_count, default=128, metavar="N", help="rk4 steps per period (default 128)")
+    p.add_argument("--steps", type=_count, default=144, metavar="N", help="rk4 steps per period (default 144)")
     p.add_argument("--workers", type=_count, default=None, metavar="K", help="local threads (default: every core)")
     p.add_argument("--scheduler", metavar="ADDR", help="run on a dask.distributed cluster (tcp://HOST:PORT)")
     p.add_argument("--seed", type=_count, default=None, metavar="S",

@@ -391,7 +391,7 @@ def _stochastic_table(model, stochastic):
 
 
 def sweep(model, param, values, params=None, *, direction="up", start="carry", x0=None, transient=300,
-          periods=100, steps_per_period=128, stochastic=None, seed=0, max_period=32, period_tol=1e-6,
+          periods=100, steps_per_period=144, stochastic=None, seed=0, max_period=32, period_tol=1e-6,
           chaos_tol=2e-3, workers=None, scheduler=None, checkpoint=None, resume=False, progress=None):
     r"""Sweep parameter ``param`` of ``model`` over ``values``; see the module notes for the method.
 
@@ -412,7 +412,7 @@ def sweep(model, param, values, params=None, *, direction="up", start="carry", x
         Periods discarded, and kept (samples, RMS, Lyapunov exponents) per value.
     steps_per_period : int
         RK4 steps per excitation period, each split exactly at the contacts (:mod:`gearctl.engine`). The
-        default 128 keeps the stroboscopic samples of ``wang2017`` within 1e-7 of an event-aware DOP853
+        default 144 keeps the stroboscopic samples of ``wang2017`` within 1e-7 of an event-aware DOP853
         reference over Omega = 0.5..2.5 (the error falls like h^4); ``benchmarks/peers/run.py`` prints
         the agreement. Raise it for slower or stiffer models.
     stochastic : dict or "model", optional

@@ -72,7 +72,7 @@ def test_exponents_against_qr_of_period_monodromies(wang, eps):
     # of the same kept periods, taken one period at a time; eps = 2.35 is chaotic
     over = {"Fm": 0.063, "Fah": 0.02, "zeta": 0.34, "Omega": 1.2, "eps": eps}
     res = sweep(wang, "eps", [eps], over, start="fresh", **QUICK)
-    e, N = engine(wang), 128  # the sweep's default steps
+    e, N = engine(wang), 144  # the sweep's default steps
     p = wang.parameter_values(over)
     x = e.run(np.zeros((1, 2)), p, steps_per_period=N, count=QUICK["transient"] * N).x
     Ms = []
@@ -114,7 +114,7 @@ def test_carry_continues_from_the_previous_final_state(wang):
     up, down = res.branch("up"), res.branch("down")
     assert [q.value for q in down] == values[::-1] and [q.value for q in up] == values
     # value 1.1 on the way down starts where 1.2 ended: a simulation from there gives the same samples
-    ref = simulate(wang, {"Omega": 1.1}, x0=down[-2].final, steps_per_period=128, **QUICK)
+    ref = simulate(wang, {"Omega": 1.1}, x0=down[-2].final, steps_per_period=144, samples_per_period=16, **QUICK)
     np.testing.assert_allclose(down[-1].poincare, ref.poincare, atol=1e-11)
     # hysteresis: the two branches sit on different attractors at 1.1 (period 1 up, period 2 down)
     assert up[0].period == 1 and down[-1].period == 2
@@ -126,7 +126,7 @@ def test_fresh_and_several_initial_states(wang):
     assert len(res.points) == 4 and {q.start for q in res.points} == {0, 1}
     first = [q for q in res.points if q.start == 0]
     np.testing.assert_array_equal(first[0].poincare, first[1].poincare)  # fresh: direction only orders
-    ref = simulate(wang, {"Omega": 1.1}, x0=[1.4, 0.5], steps_per_period=128, **QUICK)
+    ref = simulate(wang, {"Omega": 1.1}, x0=[1.4, 0.5], steps_per_period=144, samples_per_period=16, **QUICK)
     np.testing.assert_allclose(res.branch("up", 1)[0].poincare, ref.poincare, atol=1e-11)
 
 
