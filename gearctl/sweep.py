@@ -314,7 +314,9 @@ class _Executor:
             self.shipped = self.client.scatter(self.engine.serialize(), broadcast=True)  # once, not with every task
 
     def batch(self):
-        return 4 * self.workers
+        """Columns per round: many lanes per engine call (the calls are cheap), a few rounds for the progress
+        bar and the checkpoint; on a cluster a few tasks per worker."""
+        return 4 * self.workers if self.client is not None else 32 * self.workers
 
     def run(self, X0, Pt, Pk, u):
         if self.client is None:
@@ -558,7 +560,8 @@ def sweep(model, param, values, params=None, *, direction="up", start="carry", x
             for j, ((c, s, i, _), (_, P)) in enumerate(zip(batch, cols)):
                 rec = record(c, s, i, P, X[:, j * periods:(j + 1) * periods], Q[:, j * periods:(j + 1) * periods],
                              L[:, j])
-                rec = json.loads(json.dumps(jsonable(rec)))  # the same numbers a resumed run reads back
+                if checkpoint is not None:  # the same numbers (and types) a resumed run reads back
+                    rec = json.loads(json.dumps(jsonable(rec)))
                 records[(c, s, i)] = rec
                 new.append(rec)
             if checkpoint is not None:
