@@ -72,6 +72,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gearctl.codegen import buffered
 from gearctl.errors import InputError
 from gearctl.io import dumps, jsonable
 from gearctl.simulation import _BLOWUP, _check_int
@@ -216,11 +217,18 @@ def detect_period(poincare, max_period=32, tol=1e-6):
     if not np.isfinite(X).all():
         return None
     M = X.shape[1]
+    lags = np.arange(1, min(int(max_period), M // 2) + 1)
+    if not lags.size:
+        return None
     scale = tol * max(1.0, float(np.abs(X).max(initial=0.0)))
-    for n in range(1, min(int(max_period), M // 2) + 1):
-        if float(np.abs(X[:, n:] - X[:, :-n]).max()) <= scale:
-            return n
-    return None
+    if float(np.abs(X[:, 1:] - X[:, :-1]).max()) <= scale:  # the common case first
+        return 1
+    k = np.arange(M)
+    later = k[None, :] + lags[:, None]                      # lags x samples: index k + n (masked past the end)
+    gaps = np.abs(X[:, np.minimum(later, M - 1)] - X[:, None, :])
+    gaps = np.where(later < M, gaps, 0.0).max(axis=(0, 2))  # max_k |x_{k+n} - x_k| per lag n
+    found = np.flatnonzero(gaps <= scale)
+    return int(lags[found[0]]) if found.size else None
 
 
 def classify(period, lyapunov, chaos_tol=2e-3):
@@ -486,8 +494,13 @@ def sweep(model, param, values, params=None, *, direction="up", start="carry", x
     records = _checkpoint_lines(checkpoint, fingerprint, resume) if checkpoint is not None else {}
     reused = len(records)
     n, u = len(model.states), np.zeros(len(model.inputs))
-    output = model.functions.output.map(periods)
-    period_of = model.functions.period.map(periods)
+    mapped = {}
+
+    def along(name, count):
+        """The model's output or period Function mapped over ``count`` columns (one call per round)."""
+        if (name, count) not in mapped:
+            mapped[name, count] = buffered(getattr(model.functions, name).map(count))
+        return mapped[name, count]
 
     def order(chain):
         idx = range(len(vals))
@@ -503,9 +516,7 @@ def sweep(model, param, values, params=None, *, direction="up", start="carry", x
             P = np.repeat(p[:, None], transient + periods, axis=1)
         return x, P
 
-    def record(chain, s, i, P, X, Q, L):
-        Pk = P[:, transient:]
-        T = np.array(period_of(Pk)).ravel()
+    def record(chain, s, i, X, Q, L, y, T):
         bad = not (np.isfinite(X).all() and np.isfinite(L).all() and np.abs(X).max() < _BLOWUP)
         if bad:
             nan = np.full(n, np.nan)
@@ -513,7 +524,6 @@ def sweep(model, param, values, params=None, *, direction="up", start="carry", x
                     "dte": np.full(periods, np.nan), "rms": np.nan, "period": None, "exponents": nan,
                     "kind": "failed", "final": nan,
                     "message": f"blow-up at {param} = {vals[i]:g} (state over 1e12 or NaN)"}
-        y = np.array(output(0.0, X, Pk)).ravel()
         rms = math.sqrt(max(float(Q.sum()), 0.0) / float(T.sum()))
         lam = np.sort(L.ravel() / float(T.sum()))[::-1]
         per = detect_period(X, max_period, period_tol)
@@ -556,10 +566,12 @@ def sweep(model, param, values, params=None, *, direction="up", start="carry", x
             Pt = np.hstack([P[:, :transient] for _, P in cols])
             Pk = np.hstack([P[:, transient:] for _, P in cols])
             X, Q, L = executor.run(X0, Pt, Pk, u)
+            Y = along("output", X.shape[1])(0.0, X, Pk)[0].ravel()
+            Tk = along("period", X.shape[1])(Pk)[0].ravel()
             new = []
-            for j, ((c, s, i, _), (_, P)) in enumerate(zip(batch, cols)):
-                rec = record(c, s, i, P, X[:, j * periods:(j + 1) * periods], Q[:, j * periods:(j + 1) * periods],
-                             L[:, j])
+            for j, (c, s, i, _) in enumerate(batch):
+                kept = slice(j * periods, (j + 1) * periods)
+                rec = record(c, s, i, X[:, kept], Q[:, kept], L[:, j], Y[kept], Tk[kept])
                 if checkpoint is not None:  # the same numbers (and types) a resumed run reads back
                     rec = json.loads(json.dumps(jsonable(rec)))
                 records[(c, s, i)] = rec

@@ -119,11 +119,46 @@ def _functions(model):
         F("gc_T", [p], [s.period_expr]),
         F("gc_j", [p], [ca.vec(s.jump_expr)]),
     ]
+    field = F("field", [E, t, x, p, u, sig, tm], [fb, yb])
+    switches = F("switches", [t, x, p, u], [s.switch_expr])
+    funcs += [_steps(field, switches, n, E.numel(), p.numel(), u.numel(), sig.numel(), lanes, tangent)
+              for lanes in (1, GROUP) for tangent in (False, True)]
     # dense outputs: the kernel reads every entry (a structural zero of a Jacobian is written as 0)
-    funcs = [F(fn.name(), fn.sx_in(), [ca.densify(o) for o in fn.call(fn.sx_in())]) for fn in funcs]
+    funcs = [F(fn.name(), fn.sx_in(), [ca.densify(o) for o in fn.call(fn.sx_in())], {"cse": True}) for fn in funcs]
     sizes = {"NX": n, "NP": p.numel(), "NU": u.numel(), "NG": sig.numel(), "NE": E.numel(),
-             "NJ": s.jump_expr.size2(), "NW": max(1, *(fn.sz_w() for fn in funcs))}
+             "NJ": s.jump_expr.size2(), "NW": max(1, *(fn.sz_w() for fn in funcs)), "GROUP": GROUP}
     return funcs, sizes
+
+
+GROUP = 4  # lanes whose plain steps are generated as one straight-line block (the compiler interleaves them)
+
+
+def _steps(field, switches, n, n_e, n_p, n_u, n_g, lanes, tangent):
+    r"""``gc_step{lanes}[s]``: one RK4 step of the frozen field for ``lanes`` lanes in one SX block, per lane
+    ``(E3, t, h, x, p, u, sig[, S]) -> (x1, q, g1[, S1])``: the time parts at :math:`t, t + h/2, t + h`,
+    the step's start, length, state, parameters, inputs, sides (and tangent); the state, the quadrature of
+    :math:`y^2` and the switching functions after it (and :math:`S_1 = (\partial x_1/\partial x) S`, the
+    variational RK4 step)."""
+    ins, outs = [], []
+    for g in range(lanes):
+        E3, t, h = ca.SX.sym(f"E{g}", 3 * n_e), ca.SX.sym(f"t{g}"), ca.SX.sym(f"h{g}")
+        x, p, u, sig = ca.SX.sym(f"x{g}", n), ca.SX.sym(f"p{g}", n_p), ca.SX.sym(f"u{g}", n_u), ca.SX.sym(f"s{g}", n_g)
+        half, sixth = 0.5 * h, h * (1.0 / 6.0)  # products, not divisions, in the generated code
+        tm = t + half
+        E = [E3[i * n_e:(i + 1) * n_e] for i in range(3)]
+        k1, y1 = field(E[0], t, x, p, u, sig, tm)
+        k2, y2 = field(E[1], tm, x + half * k1, p, u, sig, tm)
+        k3, y3 = field(E[1], tm, x + half * k2, p, u, sig, tm)
+        k4, y4 = field(E[2], t + h, x + h * k3, p, u, sig, tm)
+        x1 = x + sixth * (k1 + 2 * (k2 + k3) + k4)
+        q = sixth * (y1 + 2 * (y2 + y3) + y4)
+        ins += [E3, t, h, x, p, u, sig]
+        outs += [x1, q, switches(t + h, x1, p, u)]
+        if tangent:
+            S = ca.SX.sym(f"S{g}", n, n)
+            ins.append(S)
+            outs.append(ca.mtimes(ca.jacobian(x1, x), S))
+    return ca.Function(f"gc_step{lanes}{'s' if tangent else ''}", ins, outs, {"cse": True})
 
 
 _KERNEL = (Path(__file__).with_name("kernel.c")).read_text()

@@ -78,14 +78,17 @@ INLINE void tangent_rate(const double *A, const double *B, const double *S, int 
 /* One RK4 piece of length dt from (t, x) in the lane's frozen mode. E3 (3 x NE: at t, t + dt/2, t + dt)
  * may be given (the table), else the time parts are computed. S (NX x nc) is advanced in place when nc > 0;
  * sens: the columns after the first NX are d/d(p, u) (direct path, gc_fs). */
-INLINE void rk4_piece(lane_t *L, const double *E3, double t, double dt, double tm, const double *x, double *x1,
-                      double *q, double *S, const int nc, const int sens) {
+INLINE void rk4_piece_known(lane_t *L, const double *E3, double t, double dt, double tm, const double *x, double *x1,
+                            double *q, double *S, const int nc, const int sens, const double *E_start,
+                            const double *E_end) {
   double Eb[3 * (NE > 0 ? NE : 1)];
   const double *E = E3;
-  if (!E && !sens) {
-    call_e(L, t, tm, Eb);
+  if (!E && !sens) { /* the time parts at the piece's start, middle and end (some known from the table) */
+    if (E_start) memcpy(Eb, E_start, sizeof(double) * NE);
+    else call_e(L, t, tm, Eb);
     call_e(L, t + 0.5 * dt, tm, Eb + NE);
-    call_e(L, t + dt, tm, Eb + 2 * NE);
+    if (E_end) memcpy(Eb + 2 * NE, E_end, sizeof(double) * NE);
+    else call_e(L, t + dt, tm, Eb + 2 * NE);
     E = Eb;
   }
   double k1[NX], k2[NX], k3[NX], k4[NX], xs[NX], y1, y2, y3, y4;
@@ -114,6 +117,11 @@ INLINE void rk4_piece(lane_t *L, const double *E3, double t, double dt, double t
   for (int i = 0; i < NX * nc; i++) S[i] += h6 * (K1[i] + 2 * (K2[i] + K3[i]) + K4[i]);
 }
 
+INLINE void rk4_piece(lane_t *L, const double *E3, double t, double dt, double tm, const double *x, double *x1,
+                      double *q, double *S, const int nc, const int sens) {
+  rk4_piece_known(L, E3, t, dt, tm, x, x1, q, S, nc, sens, 0, 0);
+}
+
 /* Index of the first switching function whose sign at g disagrees with its side, or -1. */
 INLINE int crossed(const lane_t *L, const double *g) {
   for (int i = 0; i < NG; i++)
@@ -121,39 +129,52 @@ INLINE int crossed(const lane_t *L, const double *g) {
   return -1;
 }
 
-/* The fraction theta in (0, 1] of the piece at which g_i first reaches zero along the piece's own RK4 map
- * (Illinois regula falsi, to machine precision). ga, gb: g_i at the ends. */
-static double locate(lane_t *L, int i, double t, double dt, double tm, const double *x, double ga, double gb) {
+/* The fraction theta in (0, 1] of the piece at which g_i first reaches zero along the piece's own RK4 map:
+ * regula falsi with the Anderson-Bjorck weights, until theta is known to 1e-12 (the field is continuous, so
+ * an error d in the switching instant moves the state by O(d^2): far below rounding). ga, gb: g_i at the ends. */
+static double locate(lane_t *L, int i, double t, double dt, double tm, const double *x, double ga, double gb,
+                     const double *E_start) {
   double a = 0.0, fa = ga, b = 1.0, fb = gb, th = 1.0, x1[NX], q, g[NG > 0 ? NG : 1];
+  const double small = 1e-15 * (fabs(ga) + fabs(gb));
   for (int it = 0; it < 60; it++) {
     th = b - fb * (b - a) / (fb - fa);
     if (!(th > a && th < b)) th = 0.5 * (a + b);
     q = 0;
-    rk4_piece(L, 0, t, th * dt, tm, x, x1, &q, 0, 0, 0);
+    rk4_piece_known(L, 0, t, th * dt, tm, x, x1, &q, 0, 0, 0, E_start, 0);
     call_g(L, t + th * dt, x1, g);
     double f = g[i];
-    if (f == 0.0) return th;
-    if ((f > 0) == (fb > 0)) { b = th; fb = f; fa *= 0.5; }
-    else { a = b; fa = fb; b = th; fb = f; }
-    if (fabs(b - a) <= 4e-16 * (1.0 + fabs(b))) break;
+    if (fabs(f) <= small) return th;
+    if ((f > 0) == (fb > 0)) {
+      double m = 1.0 - f / fb;
+      fa *= m > 0 ? m : 0.5;
+      b = th; fb = f;
+    } else {
+      a = b; fa = fb; b = th; fb = f;
+    }
+    if (fabs(b - a) <= 1e-12) break;
   }
   return b; /* the end of the bracket on the new side */
 }
 
 /* Integrate [t, t + dt] in the lane's smooth time piece, splitting at the switchings. */
 INLINE int piece(lane_t *L, const double *E3, double t, double dt, double tm, double *x, double *q, double *S,
-                 int nc, int sens, long *events) {
+                 int nc, int sens, long *events, const double *g_known) {
   double x1[NX], g[NG > 0 ? NG : 1], ga[NG > 0 ? NG : 1], S0[NX * NC_MAX];
   double done = 0.0;
   int use_table = E3 != 0;
   for (int ev = 0; ev <= MAX_EVENTS_PER_STEP; ev++) {
     double rest = dt - done, q1 = 0;
-    if (nc) memcpy(S0, S, sizeof(double) * NX * nc);
-    rk4_piece(L, use_table ? E3 : 0, t + done, rest, tm, x, x1, &q1, S0, nc, sens);
     int i = -1;
-    if (NG > 0) {
-      call_g(L, t + dt, x1, g);
+    if (ev == 0 && g_known) { /* the whole step was taken already and crossed */
+      memcpy(g, g_known, sizeof(double) * (NG > 0 ? NG : 1));
       i = crossed(L, g);
+    } else {
+      if (nc) memcpy(S0, S, sizeof(double) * NX * nc);
+      rk4_piece_known(L, use_table ? E3 : 0, t + done, rest, tm, x, x1, &q1, S0, nc, sens, 0, E3 ? E3 + 2 * NE : 0);
+      if (NG > 0) {
+        call_g(L, t + dt, x1, g);
+        i = crossed(L, g);
+      }
     }
     if (i < 0) {
       memcpy(x, x1, sizeof(double) * NX);
@@ -167,11 +188,11 @@ INLINE int piece(lane_t *L, const double *E3, double t, double dt, double tm, do
     int first = -1;
     for (int j = 0; j < NG; j++) {
       if (!((L->sig[j] > 0 && g[j] < 0) || (L->sig[j] < 0 && g[j] > 0))) continue;
-      double tj = locate(L, j, t + done, rest, tm, x, ga[j], g[j]);
+      double tj = locate(L, j, t + done, rest, tm, x, ga[j], g[j], use_table ? E3 : 0);
       if (tj < th) { th = tj; first = j; }
     }
     q1 = 0;
-    rk4_piece(L, 0, t + done, th * rest, tm, x, x1, &q1, S, nc, sens);
+    rk4_piece_known(L, 0, t + done, th * rest, tm, x, x1, &q1, S, nc, sens, use_table ? E3 : 0, 0);
     memcpy(x, x1, sizeof(double) * NX);
     *q += q1;
     L->sig[first] = -L->sig[first];
@@ -235,95 +256,202 @@ static void renormalise(double *S, double *logs) {
   }
 }
 
-/* Integrate `lanes` independent trajectories over `count` grid steps, lane l from global step K0[l] (N steps
- * per period; the j-th period it touches uses the parameters P + NP * (l * p_periods + j) when p_periods > 0,
- * else P + NP * l). quad has `periods` entries per lane. Per lane, in and out: X (NX), S (NX x nc, column-major; nc = 0: no tangent), logs (NX).
- * Out: samples (every `every` steps: NX each), quad (per period touched: the integral of y^2), events,
- * status (0 ok, 1 blow-up, 2 too many events in one step). lyap: renormalise S at each period end. */
-INLINE void run_lane(long l, long N, const long *K0, long count, double *X, const double *P, long p_periods,
-                     const double *U, double *S, const long nc, const int sens, int lyap, double *logs, long every,
-                     double *samples, double *quad, long *events, int *status, double *table, long periods,
-                     long n_samples) {
-    lane_t L;
-    const long k0 = K0[l];
-    double *x = X + NX * l, *Sl = nc ? S + NX * nc * l : 0, g[NG > 0 ? NG : 1], jt[MAX_JUMPS];
-    double q = 0, T = 0, h = 0;
-    int nj = 0, stat = 0;
-    long ev = 0, j_prev = -1;
-    L.u = U + NU * l;
-    L.p = P + NP * (p_periods > 0 ? l * p_periods : l);
-    long i = k0 % N, j = 0, until_sample = every; /* local step, period (from the first), steps to a sample */
-    for (long done = 1; done <= count; done++) {
-      if (j != j_prev) { /* a new period: its parameters, period, jumps and table */
-        if (j_prev >= 0 || p_periods > 0) L.p = P + NP * (p_periods > 0 ? l * p_periods + j : l);
-        int same = j_prev >= 0 && p_periods == 0; /* the same parameters: the same period and table */
-        if (!same) {
-          period_of(&L, &T);
-          h = T / N;
-          nj = jumps_in_period(&L, T, jt);
-        }
-        for (long s = 0; s < N && !same; s++) {
-          double tk = s * h, tm = tk + 0.5 * h;
-          call_e(&L, tk, tm, table + (3 * s) * NE);
-          call_e(&L, tm, tm, table + (3 * s + 1) * NE);
-          call_e(&L, tk + h, tm, table + (3 * s + 2) * NE);
-        }
-        if (j_prev < 0) {
-          call_g(&L, i * h, x, g);
-          for (int c = 0; c < NG; c++) L.sig[c] = g[c] < 0 ? -1.0 : 1.0;
-        }
-        j_prev = j;
-      }
-      double t0 = i * h, t1 = t0 + h;
-      /* the jumps in time strictly inside this step split it into smooth pieces */
-      int a = 0;
-      while (a < nj && jt[a] <= t0 + 1e-12 * h) a++;
-      if (a < nj && jt[a] < t1 - 1e-12 * h) {
-        double ta = t0;
-        while (ta < t1 && !stat) {
-          double tb = (a < nj && jt[a] < t1 - 1e-12 * h) ? jt[a++] : t1;
-          stat = piece(&L, 0, ta, tb - ta, 0.5 * (ta + tb), x, &q, Sl, nc, sens, &ev) ? 2 : 0;
-          ta = tb;
-        }
-      } else {
-        stat = piece(&L, sens ? 0 : table + 3 * i * NE, t0, h, t0 + 0.5 * h, x, &q, Sl, nc, sens, &ev) ? 2 : 0;
-      }
-      for (int c = 0; c < NX; c++)
-        if (!(fabs(x[c]) < 1e12)) stat = 1;
-      if (every > 0 && --until_sample == 0) {
-        memcpy(samples + NX * (l * n_samples + done / every - 1), x, sizeof(double) * NX);
-        until_sample = every;
-      }
-      if (i == N - 1 || done == count) {
-        quad[l * periods + j] = q;
-        q = 0;
-        if (lyap && nc && i == N - 1) renormalise(Sl, logs + NX * l);
-      }
-      if (stat) break;
-      if (++i == N) { i = 0; j++; }
+/* Per-lane state of the driver. */
+typedef struct {
+  lane_t L;
+  double *x, *S, *logs, *table, T, h, q, jt[MAX_JUMPS];
+  long l, i, j, j_prev, until_sample, ev;
+  int nj, stat;
+} run_t;
+
+/* A new period of lane r: its parameters, period, jumps and time table (kept while they stay the same). */
+INLINE void new_period(run_t *r, long N, const double *P, long p_periods) {
+  lane_t *L = &r->L;
+  int same = r->j_prev >= 0 && p_periods == 0;
+  if (p_periods > 0) L->p = P + NP * (r->l * p_periods + r->j);
+  if (!same) {
+    period_of(L, &r->T);
+    r->h = r->T / N;
+    r->nj = jumps_in_period(L, r->T, r->jt);
+    for (long s = 0; s < N; s++) {
+      double tk = s * r->h, tm = tk + 0.5 * r->h;
+      call_e(L, tk, tm, r->table + (3 * s) * NE);
+      call_e(L, tm, tm, r->table + (3 * s + 1) * NE);
+      call_e(L, tk + r->h, tm, r->table + (3 * s + 2) * NE);
     }
-    events[l] = ev;
-    status[l] = stat;
+  }
+  if (r->j_prev < 0) {
+    double g[NG > 0 ? NG : 1];
+    call_g(L, r->i * r->h, r->x, g);
+    for (int c = 0; c < NG; c++) L->sig[c] = g[c] < 0 ? -1.0 : 1.0;
+  }
+  r->j_prev = r->j;
 }
 
+/* Whether a jump in time falls strictly inside the current step of lane r. */
+INLINE int jump_inside(const run_t *r, double t0, double t1) {
+  for (int a = 0; a < r->nj; a++)
+    if (r->jt[a] > t0 + 1e-12 * r->h && r->jt[a] < t1 - 1e-12 * r->h) return 1;
+  return 0;
+}
+
+/* The current step of lane r through its pieces (jumps in time and switchings). */
+INLINE int slow_step(run_t *r, double t0, double t1, const long nc, const int sens, const double *g_known) {
+  if (!jump_inside(r, t0, t1))
+    return piece(&r->L, sens ? 0 : r->table + 3 * r->i * NE, t0, r->h, t0 + 0.5 * r->h, r->x, &r->q, r->S, nc, sens,
+                 &r->ev, g_known) ? 2 : 0;
+  double ta = t0;
+  int a = 0;
+  while (a < r->nj && r->jt[a] <= t0 + 1e-12 * r->h) a++;
+  while (ta < t1) {
+    double tb = (a < r->nj && r->jt[a] < t1 - 1e-12 * r->h) ? r->jt[a++] : t1;
+    if (piece(&r->L, 0, ta, tb - ta, 0.5 * (ta + tb), r->x, &r->q, r->S, nc, sens, &r->ev, 0)) return 2;
+    ta = tb;
+  }
+  return 0;
+}
+
+/* The plain RK4 step of each lane of the group, as generated code (gc_step<GROUP>[s]: the lanes' steps in
+ * one straight-line block, which the compiler interleaves; gc_step1[s] for a partial group). */
+INLINE void plain_steps(run_t *R, int G, const long nc, double (*x1)[NX], double *q, double (*g1)[NG > 0 ? NG : 1],
+                        double (*S1)[NX * NX]) {
+  const double *arg[8 * GROUP];
+  double *res[4 * GROUP], tt[GROUP], hh[GROUP], w[NW];
+  const int na = nc ? 8 : 7, nr = nc ? 4 : 3;
+  for (int g = 0; g < G; g++) {
+    run_t *r = &R[g];
+    tt[g] = r->i * r->h;
+    hh[g] = r->h;
+    const double **a = arg + na * g;
+    double **o = res + nr * g;
+    a[0] = r->table + 3 * r->i * NE; a[1] = &tt[g]; a[2] = &hh[g]; a[3] = r->x; a[4] = r->L.p; a[5] = r->L.u;
+    a[6] = r->L.sig;
+    o[0] = x1[g]; o[1] = &q[g]; o[2] = g1[g];
+    if (nc) { a[7] = r->S; o[3] = S1[g]; }
+  }
+  if (G == GROUP) {
+    if (nc) gc_step4s(arg, res, 0, w, 0);
+    else gc_step4(arg, res, 0, w, 0);
+  } else {
+    for (int g = 0; g < G; g++) {
+      if (nc) gc_step1s(arg + na * g, res + nr * g, 0, w, 0);
+      else gc_step1(arg + na * g, res + nr * g, 0, w, 0);
+    }
+  }
+}
+
+/* GROUP lanes advance together: each step is first taken as one plain RK4 step of every lane (plain_steps);
+ * a lane whose step has a jump in time inside, or whose switching functions changed sign over it, redoes
+ * that step through its pieces (slow_step). */
+INLINE void run_group(run_t *R, int G, long N, long count, const double *P, long p_periods, const long nc,
+                      const int sens, int lyap, long every, double *samples, double *quad, long periods,
+                      long n_samples) {
+  double x1[GROUP][NX], q1[GROUP], g1[GROUP][NG > 0 ? NG : 1], S1[GROUP][NX * NX];
+  for (long done = 1; done <= count; done++) {
+    for (int g = 0; g < G; g++)
+      if (!R[g].stat && R[g].j != R[g].j_prev) new_period(&R[g], N, P, p_periods);
+    /* the hot loop: while every lane is at the same step of a period without jumps in time, take plain steps
+     * up to the next period end, sample or contact, with no bookkeeping in between */
+    int together = !sens;
+    for (int g = 0; g < G && together; g++)
+      together = !R[g].stat && R[g].nj == 0 && R[g].i == R[0].i && R[g].j == R[g].j_prev;
+    if (together) {
+      long stretch = N - 1 - R[0].i;                       /* plain steps before the period's last one */
+      if (count - done < stretch) stretch = count - done;
+      if (every > 0 && R[0].until_sample - 1 < stretch) stretch = R[0].until_sample - 1;
+      long s = 0;
+      for (; s < stretch; s++) {
+        plain_steps(R, G, nc, x1, q1, g1, S1);
+        int hit = 0;
+        for (int g = 0; g < G; g++)
+          for (int c = 0; c < NG; c++) hit |= R[g].L.sig[c] * g1[g][c] < 0;
+        if (hit) break;
+        for (int g = 0; g < G; g++) {
+          run_t *r = &R[g];
+          for (int c = 0; c < NX; c++) r->x[c] = x1[g][c];
+          r->q += q1[g];
+          if (nc) memcpy(r->S, S1[g], sizeof(double) * NX * NX);
+          r->i++;
+        }
+      }
+      done += s;
+      for (int g = 0; g < G; g++) R[g].until_sample -= s;
+    }
+    if (!sens) plain_steps(R, G, nc, x1, q1, g1, S1);
+    for (int g = 0; g < G; g++) {
+      run_t *r = &R[g];
+      if (r->stat) continue;
+      const double h = r->h, t0 = r->i * h, t1 = t0 + h;
+      const int plain = !sens && !jump_inside(r, t0, t1);
+      if (plain && crossed(&r->L, g1[g]) < 0) {
+        for (int c = 0; c < NX; c++) r->x[c] = x1[g][c];
+        r->q += q1[g];
+        if (nc) memcpy(r->S, S1[g], sizeof(double) * NX * NX);
+      } else {
+        r->stat = slow_step(r, t0, t1, nc, sens, plain ? g1[g] : 0);
+      }
+      for (int c = 0; c < NX; c++)
+        if (!(fabs(r->x[c]) < 1e12)) r->stat = 1;
+      if (every > 0 && --r->until_sample == 0) {
+        memcpy(samples + NX * (r->l * n_samples + done / every - 1), r->x, sizeof(double) * NX);
+        r->until_sample = every;
+      }
+      if (r->i == N - 1 || done == count) {
+        quad[r->l * periods + r->j] = r->q;
+        r->q = 0;
+        if (lyap && nc && r->i == N - 1) renormalise(r->S, r->logs);
+      }
+      if (++r->i == N) { r->i = 0; r->j++; }
+    }
+  }
+}
+
+/* Integrate `lanes` independent trajectories over `count` grid steps, lane l from global step K0[l] (N steps
+ * per period; the j-th period it touches uses the parameters P + NP * (l * p_periods + j) when p_periods > 0,
+ * else P + NP * l). quad has `periods` entries per lane. Per lane, in and out: X (NX), S (NX x nc,
+ * column-major; nc = 0: no tangent), logs (NX). Out: samples (every `every` steps: NX each), quad (per period
+ * touched: the integral of y^2), events, status (0 ok, 1 blow-up, 2 too many events in one step). sens: the
+ * tangent's columns after the first NX are d/d(p, u). lyap: renormalise S at each period end. */
 __attribute__((visibility("default")))
 int gc_run(long lanes, long N, const long *K0, long count, double *X, const double *P, long p_periods, const double *U,
            double *S, long nc, int sens, int lyap, double *logs, long every, double *samples, double *quad,
            long *events, int *status, long periods) {
   const long n_samples = every > 0 ? count / every : 0;
-  double *table = (double *)malloc(sizeof(double) * 3 * (size_t)N * (NE > 0 ? NE : 1));
-  if (!table) return -1;
-  for (long l = 0; l < lanes; l++) {
+  double *tables = (double *)malloc(sizeof(double) * GROUP * 3 * (size_t)N * (NE > 0 ? NE : 1));
+  if (!tables) return -1;
+  for (long base = 0; base < lanes; base += GROUP) {
+    run_t R[GROUP];
+    int G = lanes - base < GROUP ? (int)(lanes - base) : GROUP;
+    for (int g = 0; g < G; g++) {
+      run_t *r = &R[g];
+      long l = base + g;
+      r->l = l;
+      r->L.u = U + NU * l;
+      r->L.p = P + NP * (p_periods > 0 ? l * p_periods : l);
+      r->x = X + NX * l;
+      r->S = nc ? S + NX * nc * l : 0;
+      r->logs = logs + NX * l;
+      r->table = tables + g * 3 * N * (NE > 0 ? NE : 1);
+      r->i = K0[l] % N;
+      r->j = 0;
+      r->j_prev = -1;
+      r->until_sample = every;
+      r->ev = 0;
+      r->stat = 0;
+      r->q = 0;
+      r->nj = 0;
+    }
     if (nc == 0)
-      run_lane(l, N, K0, count, X, P, p_periods, U, S, 0, 0, lyap, logs, every, samples, quad, events, status, table,
-               periods, n_samples);
+      run_group(R, G, N, count, P, p_periods, 0, 0, lyap, every, samples, quad, periods, n_samples);
     else if (!sens)
-      run_lane(l, N, K0, count, X, P, p_periods, U, S, NX, 0, lyap, logs, every, samples, quad, events, status,
-               table, periods, n_samples);
+      run_group(R, G, N, count, P, p_periods, NX, 0, lyap, every, samples, quad, periods, n_samples);
     else
-      run_lane(l, N, K0, count, X, P, p_periods, U, S, NC_MAX, 1, lyap, logs, every, samples, quad, events, status,
-               table, periods, n_samples);
+      run_group(R, G, N, count, P, p_periods, NC_MAX, 1, lyap, every, samples, quad, periods, n_samples);
+    for (int g = 0; g < G; g++) {
+      events[base + g] = R[g].ev;
+      status[base + g] = R[g].stat;
+    }
   }
-  free(table);
+  free(tables);
   return 0;
 }
