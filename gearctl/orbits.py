@@ -46,6 +46,7 @@ control code use only these members and never branch on the method::
     disc.sensitivities(w, p, u)     -> (M, dx(nT)/dp, dx(nT)/du) of the nT map from x(0)
     disc.trace_integral(w, p, u)    -> integral of tr df/dx along the orbit (Liouville)
     disc.check(w, p, u)             -> None, or why the discretisation no longer fits the orbit
+    disc.refit(w, p, u)             -> (disc, w0) fitted to that orbit (switchings, adapted mesh)
     disc.newton_step(w, p, u)       -> (r, -J^-1 r)  (one fused call where it pays)
     method.discretise(model, multiple, guess, p, u) -> (disc, w0)
 
@@ -117,6 +118,10 @@ class Discretisation:
 
     def check(self, w, p, u):
         return None
+
+    def refit(self, w, p, u):
+        """``(disc, w0)``: a discretisation fitted to the orbit ``w``, for when :meth:`check` objects."""
+        return self, np.asarray(w, float)
 
     def newton_step(self, w, p, u):
         """``(r, dw)``: the residual at ``w`` and the Newton correction :math:`-J^{-1}r`."""
@@ -324,20 +329,24 @@ class Collocation:
     Parameters
     ----------
     intervals : int
-        Mesh intervals over the whole orbit :math:`[0, nT]` (distributed over the
-        smooth segments in proportion to their length, at least one each).
+        Mesh intervals over the whole orbit :math:`[0, nT]`.
     degree : int
         Collocation degree :math:`d` (1..9); Gauss--Legendre is of order :math:`2d`
         at the mesh points on smooth segments.
     points : {"legendre", "radau"}
     split_at_switches : bool
         Put mesh points at the contact/separation instants, found with the solution.
+    adapt : bool
+        Equidistribute the mesh on the solution's error monitor (see
+        :meth:`CollocationProblem.monitor`); otherwise the intervals are uniform on each
+        segment, in number proportional to its length.
     """
 
     intervals: int = 60
     degree: int = 4
     points: str = "legendre"
     split_at_switches: bool = True
+    adapt: bool = True
     name = "collocation"
 
     def __post_init__(self):
@@ -350,32 +359,48 @@ class Collocation:
 
     def discretise(self, model, multiple, guess, p, u):
         Tn = multiple * model.excitation_period(p)
-        events = _events(model, guess, p, u) if self.split_at_switches else []
+        events = _events(model, guess, p, u, _RESOLVED * Tn / self.intervals) if self.split_at_switches else []
         bounds = np.r_[0.0, [e[0] for e in events], Tn]
         counts = _allocate(self.intervals, np.diff(bounds))
-        disc = CollocationProblem(model, multiple, self, counts, tuple(e[1] for e in events))
+        starts = np.concatenate([np.arange(k) / k for k in counts])
+        disc = CollocationProblem(model, multiple, self, counts, tuple(e[1] for e in events), starts)
         t_nodes = disc.node_times(bounds)
         X = guess.at(t_nodes.ravel()).reshape(disc.n, *t_nodes.shape)
         w0 = np.r_[X.transpose(1, 2, 0).ravel(), bounds[1:-1]]
         return disc, w0
 
 
-def _events(model, guess, p, u):
-    """Sign changes of the switching functions along ``guess``: [(time, component)], sorted, merged."""
+# A contact or a separation shorter than _RESOLVED mean intervals nT/N is left inside a mesh interval,
+# one longer than _UNRESOLVED gets its own mesh points. Nearer a grazing the two switching instants
+# would merge: there the switching equations are singular (their solutions meet in a fold, like
+# tau_2 - tau_1 ~ sqrt(lambda - lambda_g)) and so is the monodromy built on them.
+_RESOLVED, _UNRESOLVED = 0.5, 1.0
+
+
+def _events(model, guess, p, u, shortest):
+    r"""Sign changes of the switching functions along ``guess``: [(time, component)], sorted, merged.
+
+    A contact or separation lasting less than ``shortest`` (between two successive sign changes of
+    one switching function, cyclically on the periodic orbit) is dropped with both its ends.
+    """
     f = model.functions.switches
     if f.size1_out(0) == 0:
         return []
     g = _on(model, "switches", guess.t, guess.x, p, u)[0]
+    span = guess.t[-1] - guess.t[0]
     events = []
     for c, gc in enumerate(g):
         nz = np.nonzero(gc)[0]  # a sample exactly on the surface (a mesh point placed there) is skipped over
+        times = []
         for i, j in zip(nz[:-1], nz[1:]):
             if gc[i] * gc[j] < 0:
                 t, dt = guess.t[i], guess.t[j] - guess.t[i]
-                events.append((guess.t[i + 1] if j > i + 1 else t + gc[i] / (gc[i] - gc[j]) * dt, c))
+                times.append(guess.t[i + 1] if j > i + 1 else t + gc[i] / (gc[i] - gc[j]) * dt)
+        short = np.diff(np.r_[times, times[:1] + span]) < shortest if len(times) > 1 else np.zeros(len(times), bool)
+        keep = ~(short | np.roll(short, 1))  # the gap k lies between times k and k + 1
+        events += [(t, c) for t, k in zip(times, keep) if k]
     events.sort()
     merged = []
-    span = guess.t[-1] - guess.t[0]
     for e in events:  # coincident surfaces (b = 0): one mesh point serves both
         if not merged or e[0] - merged[-1][0] > 1e-9 * span:
             merged.append(e)
@@ -395,7 +420,12 @@ def _allocate(total, lengths):
 
 @lru_cache(maxsize=32)
 def _collocation_functions(model, multiple, degree, points, counts, components):
-    """Residual and Jacobians of the collocation equations for one mesh layout (built once per layout)."""
+    """Residual and Jacobians of the collocation equations for one mesh layout (built once per layout).
+
+    Every Function takes ``(w, p, u, mesh)``: ``mesh`` holds, for each interval, where it starts
+    within its segment as a fraction of the segment, then its width as such a fraction; so an
+    adapted mesh with the same number of intervals per segment reuses the Functions.
+    """
     n, d, N, K = len(model.states), degree, sum(counts), len(components)
     s, fn = model.symbolic, model.functions
     c, C, D, _ = collocation_coefficients(degree, points)
@@ -407,15 +437,14 @@ def _collocation_functions(model, multiple, degree, points, counts, components):
     interval = ca.Function("interval", [xi, Xc, xnext, ti, hi, p, u],
                            [ca.vertcat(*coll, xnext - ca.mtimes(Zi, ca.DM(D)))])
     W = ca.SX.sym("w", N * (d + 1) * n + K)  # SX throughout: sparse AD and no expansion step
-    XN, P, U = ca.SX.sym("xN", n), ca.SX.sym("p", p.numel()), ca.SX.sym("u", u.numel())
+    XN, P, U, mesh = ca.SX.sym("xN", n), ca.SX.sym("p", p.numel()), ca.SX.sym("u", u.numel()), ca.SX.sym("mesh", 2 * N)
     V = ca.reshape(W[: N * (d + 1) * n], n * (d + 1), N)
     tau = W[N * (d + 1) * n:]
     bounds = ca.vertcat(0, tau, multiple * fn.period(P))
-    seg = np.repeat(np.arange(len(counts)), counts)
-    local = np.concatenate([np.arange(k) for k in counts])
-    H = (bounds[1:] - bounds[:-1]) / ca.DM(counts)
-    h = ca.reshape(H[seg.tolist()], N, 1)
-    t0 = ca.reshape(bounds[seg.tolist()], N, 1) + ca.DM(local) * h
+    S = ca.DM(np.eye(len(counts))[np.repeat(np.arange(len(counts)), counts)])  # interval -> its segment
+    L = ca.mtimes(S, bounds[1:] - bounds[:-1])
+    h = L * mesh[N:]
+    t0 = ca.mtimes(S, bounds[:-1]) + L * mesh[:N]
     starts = V[:n, :]
     nexts = ca.horzcat(starts[:, 1:], XN)
     R = interval.map(N)(starts, ca.reshape(V[n:, :], n, d * N), nexts, t0.T, h.T, P, U)
@@ -425,22 +454,30 @@ def _collocation_functions(model, multiple, degree, points, counts, components):
     R_open = ca.vertcat(R, *sw)
     # one sparse Jacobian of the open problem (x_N free) in every argument; the periodic problem's follows
     nw, npar = W.numel(), P.numel()
-    J_all = ca.Function("open_jacobian", [W, XN, P, U], [R_open, ca.jacobian(R_open, ca.vertcat(W, XN, P, U))])
-    Wm, Pm, Um = ca.MX.sym("w", nw), ca.MX.sym("p", npar), ca.MX.sym("u", U.numel())
-    r, J = J_all(Wm, Wm[:n], Pm, Um)
+    J_all = ca.Function("open_jacobian", [W, XN, P, U, mesh], [R_open, ca.jacobian(R_open, ca.vertcat(W, XN, P, U))])
+    Wm, Pm, Um, Mm = ca.MX.sym("w", nw), ca.MX.sym("p", npar), ca.MX.sym("u", U.numel()), ca.MX.sym("mesh", 2 * N)
+    r, J = J_all(Wm, Wm[:n], Pm, Um, Mm)
     Jw, JxN, Jp, Ju = J[:, :nw], J[:, nw:nw + n], J[:, nw + n:nw + n + npar], J[:, nw + n + npar:]
     J_per = Jw + ca.horzcat(JxN, ca.MX(J.size1(), nw - n))  # x_N = x_0
-    names = ["w", "p", "u"]
-    res = ca.Function("residual", [W, P, U], [ca.substitute(R_open, XN, W[:n])], names, ["r"])
-    jac_w = ca.Function("jacobian_w", [Wm, Pm, Um], [J_per], names, ["J"])
-    jac = ca.Function("jacobian", [Wm, Pm, Um], [J_per, Jp, Ju], names, ["J", "Jp", "Ju"])
+    names = ["w", "p", "u", "mesh"]
+    res = ca.Function("residual", [W, P, U, mesh], [ca.substitute(R_open, XN, W[:n])], names, ["r"])
+    jac_w = ca.Function("jacobian_w", [Wm, Pm, Um, Mm], [J_per], names, ["J"])
+    jac = ca.Function("jacobian", [Wm, Pm, Um, Mm], [J_per, Jp, Ju], names, ["J", "Jp", "Ju"])
     # the Newton step and the sensitivities as single calls (sparse QR inside CasADi);
     # sensitivities: implicit-function theorem on the open problem, unknowns other than x_0
-    step = ca.Function("newton_step", [Wm, Pm, Um], [r, -ca.solve(J_per, r, "qr")], names, ["r", "dw"])
+    step = ca.Function("newton_step", [Wm, Pm, Um, Mm], [r, -ca.solve(J_per, r, "qr")], names, ["r", "dw"])
     sol = -ca.solve(ca.horzcat(Jw[:, n:], JxN), ca.horzcat(Jw[:, :n], Jp, Ju), "qr")[-n:, :]
-    sens = ca.Function("sensitivities", [Wm, Pm, Um], [sol[:, :n], sol[:, n:n + npar], sol[:, n + npar:]],
+    sens = ca.Function("sensitivities", [Wm, Pm, Um, Mm], [sol[:, :n], sol[:, n:n + npar], sol[:, n + npar:]],
                        names, ["M", "dxT_dp", "dxT_du"])
     return res, jac_w, jac, step, sens
+
+
+@lru_cache(maxsize=32)
+def _top_derivative(degree, points):
+    """:math:`L_r^{(d)}`, the (constant) d-th derivatives of the Lagrange basis on the nodes."""
+    c = np.r_[0.0, ca.collocation_points(degree, points)]
+    return np.array([math.factorial(degree) / np.prod([c[r] - c[j] for j in range(degree + 1) if j != r])
+                     for r in range(degree + 1)])
 
 
 class CollocationProblem(Discretisation):
@@ -451,19 +488,24 @@ class CollocationProblem(Discretisation):
     :math:`L_r` on the nodes :math:`c_0 = 0, c_1..c_d`:
     :math:`\sum_r L_r'(c_j) z_r = h_i f(t_i + c_j h_i, z_j)` (:math:`j = 1..d`) and
     :math:`x_{i+1} = \sum_r L_r(1) z_r`; per switching :math:`g_{c_k}(\tau_k, x(\tau_k)) = 0`.
+    The mesh points of segment :math:`k` sit at fixed fractions :math:`\xi` of it,
+    :math:`t = \tau_k + \xi(\tau_{k+1} - \tau_k)` (``starts``: each interval's :math:`\xi`).
     The monodromy follows from the implicit-function theorem on the same equations
     with :math:`x_N` free: :math:`\partial x_N/\partial x_0 = -[A^{-1}B]_{x_N}`, which is the
     monodromy of the collocation scheme (Gauss--Legendre IRK on the variational equation).
     """
 
-    def __init__(self, model, multiple, method, counts, components):
-        self.model, self.multiple = model, multiple
+    def __init__(self, model, multiple, method, counts, components, starts):
+        self.model, self.multiple, self.method = model, multiple, method
         self.n, self.d, self.counts, self.components = len(model.states), method.degree, counts, components
         self.N, self.K = sum(counts), len(components)
         self.options = {"intervals": self.N, "degree": method.degree, "points": method.points,
-                        "split_at_switches": method.split_at_switches, "switchings": self.K}
+                        "split_at_switches": method.split_at_switches, "adapt": method.adapt, "switchings": self.K}
         self.c, _, _, self.B = collocation_coefficients(method.degree, method.points)
-        self._local = np.concatenate([np.arange(k) for k in counts])
+        self._seg = np.repeat(np.arange(len(counts)), counts)
+        self._ends = np.r_[starts[1:], 1.0]
+        self._ends[np.cumsum(counts)[:-1] - 1] = 1.0  # the last interval of each segment ends at its end
+        self.mesh = np.r_[starts, self._ends - starts]
         self._res, self._jac_w, self._jac, self._step, self._sens = _collocation_functions(
             model, multiple, method.degree, method.points, counts, components)
         self._res, self._step, self._sens = buffered(self._res), buffered(self._step), buffered(self._sens)
@@ -471,19 +513,23 @@ class CollocationProblem(Discretisation):
     def bounds(self, w, p):
         return np.r_[0.0, np.asarray(w[len(w) - self.K:], float) if self.K else [], self.period(p)]
 
+    def mesh_times(self, bounds):
+        """Starts and lengths of the intervals for segment boundaries ``bounds``."""
+        L = np.diff(bounds)[self._seg]
+        return bounds[:-1][self._seg] + L * self.mesh[:self.N], L * self.mesh[self.N:]
+
     def node_times(self, bounds):
         """Times of the nodes (intervals x (d + 1)) for segment boundaries ``bounds``."""
-        h = np.repeat(np.diff(bounds) / self.counts, self.counts)
-        start = np.repeat(bounds[:-1], self.counts) + self._local * h
+        start, h = self.mesh_times(bounds)
         return start[:, None] + self.c[None, :] * h[:, None]
 
     def residual(self, w, p, u):
-        return self._res(w, p, u)[0].ravel()
+        return self._res(w, p, u, self.mesh)[0].ravel()
 
     def jacobian(self, w, p, u, wrt_params=True):
         if not wrt_params:
-            return self._jac_w(w, p, u).sparse().tocsc(), None, None
-        J, Jp, Ju = self._jac(w, p, u)
+            return self._jac_w(w, p, u, self.mesh).sparse().tocsc(), None, None
+        J, Jp, Ju = self._jac(w, p, u, self.mesh)
         return J.sparse().tocsc(), np.array(Jp), np.array(Ju)
 
     def _nodes(self, w):
@@ -495,11 +541,11 @@ class CollocationProblem(Discretisation):
         return np.r_[t.ravel(), self.period(p)], np.hstack([X.reshape(-1, self.n).T, X[0, 0][:, None]])
 
     def newton_step(self, w, p, u):
-        r, dw = self._step(w, p, u)
+        r, dw = self._step(w, p, u, self.mesh)
         return r.ravel(), dw.ravel()
 
     def sensitivities(self, w, p, u):
-        return self._sens(w, p, u)
+        return self._sens(w, p, u, self.mesh)
 
     def trace_integral(self, w, p, u):
         t = self.node_times(self.bounds(w, p))
@@ -508,24 +554,90 @@ class CollocationProblem(Discretisation):
         h = (t[:, 1] - t[:, 0]) / self.c[1]
         return float(np.sum(h * (tr.reshape(self.N, self.d + 1) @ self.B)))
 
+    def monitor(self, w, p):
+        r"""The error monitor of AUTO's mesh adaptation: per interval the density
+        :math:`\rho_i = \max_s |x_s^{(d+1)}|^{1/(d+1)}/(1 + \operatorname{ptp} x_s)^{1/(d+1)}`, with the
+        (d+1)-th derivative estimated from the jumps of the collocation polynomials' constant d-th
+        derivatives :math:`x^{(d)}_i = h_i^{-d}\sum_r L_r^{(d)} z_{i,r}` between neighbouring intervals
+        of one segment, :math:`2|x^{(d)}_{i+1} - x^{(d)}_i|/(h_i + h_{i+1})`. The local error of interval
+        :math:`i` is about :math:`(h_i\rho_i)^{d+1}`: an equidistributed mesh makes all :math:`h_i\rho_i`
+        equal. A floor of a tenth of the mean density keeps intervals where the estimate vanishes.
+        Returns ``(rho, h)``.
+        """
+        _, h = self.mesh_times(self.bounds(w, p))
+        Z = self._nodes(w)
+        scale = 1 + np.ptp(Z.reshape(-1, self.n), axis=0)
+        top = np.einsum("r,irs->is", _top_derivative(self.d, self.method.points), Z) / h[:, None] ** self.d / scale
+        jump = 2 * np.abs(np.diff(top, axis=0)).max(axis=1) / (h[1:] + h[:-1])
+        same = self._seg[1:] == self._seg[:-1]
+        jump[~same] = 0.0
+        sides = np.r_[0.0, jump] + np.r_[jump, 0.0]
+        est = sides / np.maximum(np.r_[0, same] + np.r_[same, 0], 1)
+        rho = est ** (1.0 / (self.d + 1))
+        mean = (h @ rho) / h.sum()
+        return np.maximum(rho, 0.1 * mean + 1e-300), h
+
+    def refit(self, w, p, u):
+        r"""A discretisation fitted to the orbit ``w``: its contact/separation instants (those lasting
+        longer than ``_RESOLVED`` mean intervals), the intervals shared out over the segments and
+        placed in each so that :math:`\int\rho\,dt` (:meth:`monitor`) is the same on every interval
+        (with ``adapt``; otherwise uniform), and the unknowns interpolated with the collocation
+        polynomials. Returns ``(disc, w0)``."""
+        Tn = self.period(p)
+        t, X = self.orbit(w, p, u)
+        m = self.method
+        events = _events(self.model, Trajectory(t, X), p, u, _RESOLVED * Tn / m.intervals) if m.split_at_switches else []
+        bounds = np.r_[0.0, [e[0] for e in events], Tn]
+        start, h = self.mesh_times(self.bounds(w, p))
+        grid = np.r_[start, Tn]
+        rho = self.monitor(w, p)[0] if m.adapt else np.ones(self.N)
+        Q = np.r_[0.0, np.cumsum(rho * h)]
+        Qb = np.interp(bounds, grid, Q)
+        counts = _allocate(m.intervals, np.diff(Qb))
+        starts = []
+        for k, count in enumerate(counts):
+            times = np.interp(Qb[k] + (Qb[k + 1] - Qb[k]) * np.arange(count) / count, Q, grid)
+            starts.append((times - bounds[k]) / (bounds[k + 1] - bounds[k]))
+        disc = CollocationProblem(self.model, self.multiple, m, counts, tuple(e[1] for e in events),
+                                  np.concatenate(starts))
+        X = self.evaluate(w, p, disc.node_times(bounds).ravel())
+        return disc, np.r_[X.reshape(disc.N, disc.d + 1, self.n).ravel(), bounds[1:-1]]
+
+    def evaluate(self, w, p, times):
+        """The collocation polynomials of ``w`` at ``times`` in [0, nT] (times x states)."""
+        start, h = self.mesh_times(self.bounds(w, p))
+        i = np.clip(np.searchsorted(start, times, side="right") - 1, 0, self.N - 1)
+        s = (np.asarray(times) - start[i]) / h[i]
+        c = self.c
+        basis = np.stack([np.prod([(s - c[j]) / (c[r] - c[j]) for j in range(self.d + 1) if j != r], axis=0)
+                          for r in range(self.d + 1)], axis=1)
+        return np.einsum("kr,krs->ks", basis, self._nodes(w)[i])
+
     def check(self, w, p, u):
         b = self.bounds(w, p)
         if np.any(np.diff(b) <= 0):
             return "a switching instant left its place in [0, nT]"
-        f = self.model.functions.switches
-        if f.size1_out(0) == 0 or not self.options["split_at_switches"]:
-            return None
-        t, X = self.orbit(w, p, u)
-        g = _on(self.model, "switches", t, X, p, u)[0]
-        seg = np.r_[np.repeat(np.arange(len(self.counts)), np.array(self.counts) * (self.d + 1)), len(self.counts) - 1]
-        scale = 1e-9 * (1 + np.abs(g).max())
-        for k in range(len(self.counts)):
-            gk = g[:, seg == k]
-            for row in gk:
-                big = row[np.abs(row) > scale]
-                if big.size and big.min() < 0 < big.max():
-                    return f"the orbit crosses a switching surface inside mesh segment {k}"
+        m = self.method
+        mean = b[-1] / self.N
+        if m.split_at_switches and self.model.functions.switches.size1_out(0):
+            for c in set(self.components):
+                tau = b[1:-1][np.array(self.components) == c]
+                if tau.size > 1 and np.diff(np.r_[tau, tau[0] + b[-1]]).min() < _RESOLVED * mean:
+                    return "a contact or separation became too short for its own mesh points (grazing)"
+            t, X = self.orbit(w, p, u)
+            events = _events(self.model, Trajectory(t, X), p, u, _UNRESOLVED * mean)
+            if any(np.abs(b[1:-1] - e[0]).min(initial=np.inf) > 1e-6 * b[-1] for e in events):
+                return "the orbit crosses a switching surface inside a mesh segment"
+        if m.adapt:
+            rho, h = self.monitor(w, p)
+            q = rho * h
+            if q.max() > _EQUIDISTRIBUTED * q.mean():
+                return "the mesh no longer equidistributes the error monitor"
         return None
+
+
+# An adapted mesh is kept while no interval's h * rho exceeds this many times the mean (AUTO: 2-4).
+_EQUIDISTRIBUTED = 3.0
 
 
 # -- Newton and the entry function ------------------------------------------------------------------------
@@ -705,6 +817,9 @@ def _guesses(model, overrides, p, u, multiple, guess, transient):
     return out
 
 
+_REFITS = 6
+
+
 def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=None, tol=1e-12,
                max_iter=40, transient=200, throw=True):
     r"""Find a periodic orbit of period ``multiple`` x T and its Floquet multipliers.
@@ -752,15 +867,16 @@ def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=
         raise InputError(f"u: expected {len(model.inputs)} input values")
     iterations, result, disc = 0, None, None
     for trajectory in _guesses(model, overrides, p, uv, multiple, guess, transient):
-        for _ in range(4):  # rebuild the mesh while the orbit's switching structure changes
-            disc, w0 = method.discretise(model, multiple, trajectory, p, uv)
+        disc, w0 = method.discretise(model, multiple, trajectory, p, uv)
+        for refits in range(_REFITS + 1):  # refit while the orbit's switchings or the mesh's balance change
             result = newton(disc, w0, p, uv, tol, max_iter)
             iterations += result.iterations
             problem = disc.check(result.w, p, uv) if result.success else None
-            if problem is None:
+            if problem is not None:
+                result = NewtonResult(result.w, result.residual, result.iterations, False, problem)
+            if problem is None or refits == _REFITS:
                 break
-            trajectory = Trajectory(*disc.orbit(result.w, p, uv))
-            result = NewtonResult(result.w, result.residual, result.iterations, False, problem)
+            disc, w0 = disc.refit(result.w, p, uv)
         if result.success:
             break
     if not result.success and throw:
