@@ -76,11 +76,11 @@ import math
 import time
 from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
 from gearctl.errors import InputError, NumericalError
+from gearctl.newton import BorderedSystem, NewtonOptions, newton
 
 TYPES = ("LP", "PD", "NS")
 END_REASONS = ("bound reached", "maximum number of points", "step too small", "Newton failed",
@@ -98,10 +98,9 @@ class ContinuationOptions:
         Initial, smallest and largest arclength step (weighted norm, see the module notes).
     max_points : int
         Points on the branch at most.
-    tol : float
-        Corrector tolerance on :math:`\\|r\\|_\\infty` (and on the arclength condition).
-    max_newton : int
-        Corrector iterations per step.
+    newton : NewtonOptions
+        The corrector's Newton settings (:mod:`gearctl.newton`): tolerance on
+        :math:`\\|r\\|_\\infty` and on the arclength condition, iterations per step, damping.
     max_angle : float
         Largest angle (rad) between successive tangents; a larger turn halves the step.
     max_multiplier_change : float
@@ -121,8 +120,7 @@ class ContinuationOptions:
     min_step: float = 1e-7
     max_step: float = 0.1
     max_points: int = 2000
-    tol: float = 1e-10
-    max_newton: int = 12
+    newton: NewtonOptions = NewtonOptions(tol=1e-10, max_iter=12)
     max_angle: float = 0.3
     max_multiplier_change: float = 0.2
     locate_tol: float = 1e-10
@@ -131,7 +129,9 @@ class ContinuationOptions:
     switch_size: float = 0.005
 
     def __post_init__(self):
-        for name in ("step", "min_step", "max_step", "tol", "max_angle", "max_multiplier_change", "locate_tol",
+        if not isinstance(self.newton, NewtonOptions):
+            raise InputError(f"ContinuationOptions newton: expected a NewtonOptions, got {self.newton!r}")
+        for name in ("step", "min_step", "max_step", "max_angle", "max_multiplier_change", "locate_tol",
                      "switch_size"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
@@ -139,7 +139,7 @@ class ContinuationOptions:
         if not self.min_step <= self.step <= self.max_step:
             raise InputError(f"ContinuationOptions: need min_step <= step <= max_step, got {self.min_step!r}, "
                              f"{self.step!r}, {self.max_step!r}")
-        for name, low in (("max_points", 2), ("max_newton", 1), ("keep_every", 1)):
+        for name, low in (("max_points", 2), ("keep_every", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
                 raise InputError(f"ContinuationOptions {name}: expected a whole number >= {low}, got {v!r}")
@@ -417,59 +417,27 @@ class _Problem:
         W[-1] = 1.0
         return W
 
-    def bordered(self, Jw, Jl, c):
-        """LU factors of the bordered matrix ``[[Jw, Jl], [c]]`` (dense below 64 unknowns)."""
-        if c.size < 64:
-            A = np.vstack([np.column_stack([Jw.toarray() if hasattr(Jw, "toarray") else Jw, Jl]), c])
-            return _DenseInverse(A)
-        import scipy.sparse as sp
-        import scipy.sparse.linalg as spla
+    def system(self, c, target, factors=None):
+        """The corrector's :class:`gearctl.newton.BorderedSystem` with the row ``c`` and ``target``."""
+        return BorderedSystem(self.disc, self.index, self.p, self.u, c, target, factors)
 
-        return spla.splu(sp.vstack([sp.hstack([sp.csc_matrix(Jw), sp.csc_matrix(Jl[:, None])]),
-                                    sp.csc_matrix(c[None, :])], format="csc"))
-
-    def jacobians(self, z):
-        """``(r_w, r_lambda)`` at ``z``."""
-        Jw, Jp, _ = self.disc.jacobian(z[:-1], self.params(z[-1]), self.u)
-        return Jw, np.asarray(Jp)[:, self.index]
-
-    def correct(self, z, c, target, lu=None):
-        r"""Newton on :math:`r(w, \lambda) = 0,\ c\cdot z = \text{target}` from ``z``.
-
-        ``lu``: factors of a bordered Jacobian with row ``c`` near ``z`` (the previous point's);
-        it is used as a chord while the residual falls by 4 per iteration, then refreshed.
-        Returns ``(z, iterations, ok)``.
-        """
-        opts = self.opts
-        z = np.array(z, float)
-        last = math.inf
-        for it in range(opts.max_newton + 1):
-            r = self.disc.residual(z[:-1], self.params(z[-1]), self.u)
-            norm = max(np.abs(r).max(), abs(c @ z - target))
-            if not np.isfinite(norm) or norm > 1e3 * last:
-                return z, it, False
-            if norm <= opts.tol:
-                return z, it, True
-            if it == opts.max_newton:
-                break
-            if lu is None or norm > 0.25 * last:
-                try:
-                    lu = self.bordered(*self.jacobians(z), c)
-                except RuntimeError:
-                    return z, it, False
-            z = z + lu.solve(-np.r_[r, c @ z - target])
-            self.steps += 1
-            last = norm
-        return z, opts.max_newton, False
+    def correct(self, z, c, target, factors=None):
+        r"""Newton (:func:`gearctl.newton.newton` with ``options.newton``) on :math:`r(w, \lambda) = 0,\
+        c\cdot z = \text{target}` from ``z``; ``factors``: those of a bordered Jacobian near ``z`` (the
+        previous point's), used as a chord. Returns ``(z, iterations, ok)``."""
+        res = newton(self.system(c, target, factors), z, self.opts.newton)
+        self.steps += res.iterations
+        return res.w, res.iterations, res.success
 
     def evaluate(self, z, t_prev, iterations=0):
         """Tangent, multipliers, test functions and orbit of the converged point ``z``."""
         from gearctl.floquet import sorted_multipliers
 
         w, p = z[:-1], self.params(z[-1])
-        Jw, Jl = self.jacobians(z)
+        system = self.system(np.zeros(z.size), 0.0)
+        Jw, Jl = system.jacobians(z)
         W = self.weights(z.size)
-        t = self.bordered(Jw, Jl, W * t_prev).solve(np.r_[np.zeros(w.size), 1.0])
+        t = system.factorise(Jw, Jl, W * t_prev).solve(np.r_[np.zeros(w.size), 1.0])
         t /= math.sqrt(W @ t**2)
         M = self.disc.sensitivities(w, p, self.u)[0]
         mu = sorted_multipliers(M)
@@ -477,24 +445,8 @@ class _Problem:
         y = _output(self.model, tt.size)(tt, X, p)
         T = self.model.excitation_period(p)
         poincare = np.interp(T * np.arange(self.disc.multiple), tt, y)
-        return _Point(z=np.array(z, float), t=t, lu=self.bordered(Jw, Jl, W * t), mu=mu, M=M, tests=_tests(mu, t),
-                      orbit=(tt, X), y=y, poincare=poincare, iterations=iterations)
-
-
-class _DenseInverse:
-    """A small bordered matrix, inverted once (LAPACK through NumPy) for its chord iterations; the
-    corrector's residual test absorbs the inverse's rounding."""
-
-    def __init__(self, A):
-        if not np.all(np.isfinite(A)):
-            raise RuntimeError("non-finite Jacobian")
-        try:
-            self.inverse = np.linalg.inv(A)
-        except np.linalg.LinAlgError:
-            raise RuntimeError("singular bordered Jacobian") from None
-
-    def solve(self, b):
-        return self.inverse @ b
+        return _Point(z=np.array(z, float), t=t, lu=system.factorise(Jw, Jl, W * t), mu=mu, M=M,
+                      tests=_tests(mu, t), orbit=(tt, X), y=y, poincare=poincare, iterations=iterations)
 
 
 @lru_cache(maxsize=16)
@@ -536,42 +488,43 @@ def _critical(type_, mu, M):
     return v / np.linalg.norm(v), confirmed
 
 
+class _Bracketed(Exception):
+    """A corrector failure during a location: the point stays bracketed."""
+
+
 def _locate(prob, a, b, type_, index):
-    """Illinois regula falsi for the zero of test ``type_`` between points ``a`` and ``b``."""
-    W = prob.weights(a.z.size)
-    c = W * a.t
-    sa, sb = 0.0, float(c @ (b.z - a.z))
-    fa, fb = a.tests[type_], b.tests[type_]
-    pa, pb = a, b
-    best, side = (a if abs(fa) < abs(fb) else b), 0
-    width = abs(pa.z[-1] - pb.z[-1])
-    for _ in range(60):
-        if width <= prob.opts.locate_tol and (abs(sb - sa) < 1e-8 or abs(best.tests[type_]) < 1e-13):
-            break
-        s = (sa * fb - sb * fa) / (fb - fa) if fb != fa else 0.5 * (sa + sb)
-        if not sa < s < sb:
-            s = 0.5 * (sa + sb)
-        z, its, ok = prob.correct(a.z + s * a.t, c, c @ a.z + s, a.lu)
-        if not ok:
-            break
-        q = prob.evaluate(z, a.t)
-        f = q.tests[type_]
-        best = q
-        if f == 0:
-            pa = pb = q
-            width = 0.0
-            break
-        if np.sign(f) == np.sign(fa):
-            sa, fa, pa = s, f, q
-            if side == -1:
-                fb /= 2
-            side = -1
-        else:
-            sb, fb, pb = s, f, q
-            if side == 1:
-                fa /= 2
-            side = 1
-        width = abs(pa.z[-1] - pb.z[-1])
+    r"""The zero of test ``type_`` between the points ``a`` and ``b`` of one discretisation.
+
+    Brent's method (``scipy.optimize.brentq``) on the arclength :math:`s \in [0, s_b]`,
+    :math:`s_b = \langle t_a, z_b - z_a\rangle`, each trial a corrector solve on the hyperplane
+    :math:`\langle t_a, z - z_a\rangle = s`, to ``locate_tol`` in :math:`s` (hence in the parameter:
+    :math:`|d\lambda/ds| \le 1`). A corrector failure ends the search: the point keeps the bracket
+    reached and is only bracketed. Returns a :class:`SpecialPoint`, or None when an NS
+    candidate is no complex pair on the unit circle.
+    """
+    from scipy.optimize import brentq
+
+    c = prob.weights(a.z.size) * a.t
+    seen = {0.0: a, float(c @ (b.z - a.z)): b}
+
+    def test(s):
+        if s not in seen:
+            z, _, ok = prob.correct(a.z + s * a.t, c, c @ a.z + s, a.lu)
+            if not ok:
+                raise _Bracketed
+            seen[s] = prob.evaluate(z, a.t)
+        return seen[s].tests[type_]
+
+    try:
+        brentq(test, 0.0, max(seen), xtol=prob.opts.locate_tol, rtol=4 * np.finfo(float).eps, maxiter=100)
+    except _Bracketed:
+        pass
+    s = np.array(sorted(seen))
+    f = np.sign([seen[v].tests[type_] for v in s])
+    k = int(np.nonzero(f[:-1] * f[1:] <= 0)[0][0])  # the final bracket [s_k, s_k+1]
+    lo, hi = seen[s[k]], seen[s[k + 1]]
+    best = min((lo, hi), key=lambda q: abs(q.tests[type_]))
+    width = abs(hi.z[-1] - lo.z[-1])
     vec, confirmed = _critical(type_, best.mu, best.M)
     if not confirmed:
         return None
@@ -605,30 +558,31 @@ def _method(method):
     raise InputError(f"method: expected 'shooting', 'collocation', Shooting(...) or Collocation(...), got {method!r}")
 
 
-def _rediscretise(prob, method, q):
-    """Rebuild the discretisation from the orbit of ``q`` (its switching pattern changed); returns the new point."""
-    from gearctl.orbits import Trajectory, newton
+def _refit(prob, q):
+    """The point ``q`` on a discretisation refitted to its orbit (``disc.refit``), or None.
 
-    p = prob.params(q.z[-1])
-    for _ in range(4):
-        disc, w0 = method.discretise(prob.model, prob.disc.multiple, Trajectory(*q.orbit), p, prob.u)
-        res = newton(disc, w0, p, prob.u, tol=prob.opts.tol)
+    The corrector works on the hyperplane through ``q`` normal to its tangent restricted to the
+    coordinates every discretisation shares, :math:`x(0)` and the parameter (so it also works at
+    a fold), and the new tangent is oriented by the same restriction.
+    """
+    from gearctl.orbits import _REFITS
+
+    n = len(prob.model.states)
+    disc, w, lam = prob.disc, q.z[:-1], q.z[-1]
+    for _ in range(_REFITS):
+        disc, w0 = disc.refit(w, prob.params(lam), prob.u)
+        z0 = np.r_[w0, lam]
+        shared = np.r_[q.t[:n], np.zeros(z0.size - 1 - n), q.t[-1]]
+        c = prob.weights(z0.size) * shared
+        res = newton(BorderedSystem(disc, prob.index, prob.p, prob.u, c, c @ z0), z0, prob.opts.newton)
+        prob.steps += res.iterations
         if not res.success:
             return None
-        if disc.check(res.w, p, prob.u) is None:
-            break
-        q = replace(q, orbit=disc.orbit(res.w, p, prob.u))
-    else:
-        return None
-    prob.disc = disc
-    z = np.r_[res.w, q.z[-1]]
-    # orient the new tangent like the old one in the coordinates both share: x(0) and the parameter
-    n = len(prob.model.states)
-    guess = np.r_[q.t[:n], np.zeros(z.size - 1 - n), q.t[-1]]
-    new = prob.evaluate(z, guess if np.any(guess) else np.eye(z.size)[-1])
-    if np.r_[new.t[:n], new.t[-1]] @ np.r_[q.t[:n], q.t[-1]] < 0:
-        new.t = -new.t
-    return new
+        w, lam = res.w[:-1], res.w[-1]
+        if disc.check(w, prob.params(lam), prob.u) is None:
+            prob.disc = disc
+            return prob.evaluate(res.w, shared, res.iterations)
+    return None
 
 
 # -- the entry function ------------------------------------------------------------------------------------
@@ -710,7 +664,7 @@ def continuation(model, param, values, overrides=None, *, method=None, multiple=
             orbit = start
         else:
             orbit = find_orbit(model, model.parameter_dict(p), method=method, multiple=multiple, u=uv,
-                               guess=start, tol=opts.tol)
+                               guess=start, tol=opts.newton.tol)
         prob = _Problem(model, orbit.discretisation, index, p, uv, opts)
         z0 = np.r_[orbit.unknowns, first_value]
         e = np.zeros(z0.size)
@@ -767,8 +721,8 @@ def _follow(prob, method, first, h, bounds, asked, param, started, opts, progres
         W = prob.weights(a.z.size)
         z_pred = a.z + h * a.t
         z, its, ok = prob.correct(z_pred, W * a.t, W * a.t @ z_pred, a.lu)
-        fail = None if ok else "Newton failed"
-        if ok:
+        fail = None if ok and prob.disc.valid(z[:-1], prob.params(z[-1])) else "Newton failed"
+        if fail is None:
             b = prob.evaluate(z, a.t, its)
             cos = float(W @ (a.t * b.t))
             if math.acos(min(1.0, max(-1.0, cos))) > opts.max_angle or _distance(a.mu, b.mu) > opts.max_multiplier_change:
@@ -779,16 +733,6 @@ def _follow(prob, method, first, h, bounds, asked, param, started, opts, progres
                 end_reason = fail
                 break
             continue
-        if prob.disc.check(b.z[:-1], prob.params(b.z[-1]), prob.u) is not None:
-            b = _rediscretise(prob, method, b)
-            if b is None:
-                end_reason = "discretisation failed"
-                break
-            a = replace(a, t=a.t if a.z.size == b.z.size else b.t)
-            if a.z.size != b.z.size:  # the unknowns changed: the new point starts afresh
-                points.append(_record(b, h))
-                a = b
-                continue
         lam = b.z[-1]
         if not bounds[0] <= lam <= bounds[1]:
             edge = bounds[0] if lam < bounds[0] else bounds[1]
@@ -809,21 +753,27 @@ def _follow(prob, method, first, h, bounds, asked, param, started, opts, progres
             end_reason = f"back on the period-{prob.disc.multiple // 2} branch"
             a = b
             break
-        if len(points) > 10 and math.sqrt(W @ (b.z - first.z) ** 2) < h:
+        n = len(prob.model.states)  # x(0) and the parameter: the coordinates every discretisation shares
+        if len(points) > 10 and math.hypot(*(b.z[:n] - first.z[:n]), b.z[-1] - first.z[-1]) < h:
             points.append(_record(b, h))
             end_reason = "closed loop"
             a = b
             break
-        for type_ in opts.detect:
+        for type_ in opts.detect:  # a and b are points of one discretisation
             if np.sign(a.tests[type_]) * np.sign(b.tests[type_]) < 0:
                 found = _locate(prob, a, b, type_, len(points) - 1)
                 if found is not None:
                     special.append(found)
+        easy = its <= opts.newton.max_iter // 2 and float(W @ (a.t * b.t)) > math.cos(opts.max_angle / 2) and \
+            _distance(a.mu, b.mu) < opts.max_multiplier_change / 2
+        if not finished and prob.disc.check(b.z[:-1], prob.params(b.z[-1]), prob.u) is not None:
+            b = _refit(prob, b)  # the orbit's switchings or the mesh's balance changed: the next step starts there
+            if b is None:
+                end_reason = "discretisation failed"
+                break
         points.append(_record(b, h))
         if len(points) % opts.keep_every == 0:
             orbits.append((len(points) - 1, *b.orbit))
-        easy = its <= opts.max_newton // 2 and float(W @ (a.t * b.t)) > math.cos(opts.max_angle / 2) and \
-            _distance(a.mu, b.mu) < opts.max_multiplier_change / 2
         h = min(1.5 * h, opts.max_step) if easy else h
         a = b
         if progress is not None:

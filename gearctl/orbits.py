@@ -19,7 +19,7 @@ One entry function, :func:`find_orbit`, with the method as an object:
     differentiation through the steps, compiled to C. For the continuous dead-zone
     field the saltation matrix at a switching is the identity, so these
     derivatives are the monodromy of the true flow up to the integration error.
-:class:`Collocation` ``(intervals=60, degree=4, points="legendre", split_at_switches=True)``
+:class:`Collocation` ``(intervals=60, degree=4, points="legendre", split_at_switches=True, adapt=True)``
     Orthogonal collocation of degree ``d`` on ``intervals`` mesh intervals over
     :math:`[0, nT]`, the interpolating polynomial through the interval's start and
     its ``d`` Gauss--Legendre (or Radau) points. The dead zone's kinks would reduce
@@ -28,9 +28,15 @@ One entry function, :func:`find_orbit`, with the method as an object:
     :math:`g_{c_k}(\tau_k, x(\tau_k)) = 0` (the model's switching functions), found
     from the initial guess and refined with the solution by Newton; inside a segment
     the field is smooth and Gauss collocation keeps its order :math:`2d` at the mesh
-    points. If the converged orbit crosses a switching surface where the mesh does
-    not expect it, the mesh is rebuilt from that orbit and the solve repeated. With
-    ``split_at_switches=False`` (or a smooth model) the mesh is uniform.
+    points. A contact or separation shorter than half a mean interval is left inside an
+    interval: at a grazing the two instants around it would merge, where their equations are
+    singular. The mesh is **adapted** as in AUTO: its points equidistribute the error monitor
+    :math:`|x^{(d+1)}|^{1/(d+1)}` of the solution, over the segments and inside each.
+    Whenever the converged orbit no longer fits the mesh (``disc.check``: a crossing where
+    the mesh does not expect it, a contact grown too short, the error no longer balanced),
+    the mesh is refitted to that orbit (``disc.refit``) and the solve repeated. With
+    ``split_at_switches=False`` (or a smooth model) there is one segment; with
+    ``adapt=False`` the intervals are uniform on each segment.
 
 The shared protocol
 -------------------
@@ -45,6 +51,7 @@ control code use only these members and never branch on the method::
     disc.orbit(w, p, u)             -> (t, X)   states x time over [0, nT]
     disc.sensitivities(w, p, u)     -> (M, dx(nT)/dp, dx(nT)/du) of the nT map from x(0)
     disc.trace_integral(w, p, u)    -> integral of tr df/dx along the orbit (Liouville)
+    disc.valid(w, p)                -> whether w describes an orbit (its switching instants in order)
     disc.check(w, p, u)             -> None, or why the discretisation no longer fits the orbit
     disc.refit(w, p, u)             -> (disc, w0) fitted to that orbit (switchings, adapted mesh)
     disc.newton_step(w, p, u)       -> (r, -J^-1 r)  (one fused call where it pays)
@@ -52,7 +59,8 @@ control code use only these members and never branch on the method::
 
 ``w`` is a flat vector of the discretisation's unknowns; ``p`` the full parameter
 vector (model order) and ``u`` the constant inputs. The Jacobians are exact (AD).
-:func:`newton` solves :math:`r(w) = 0` for any discretisation.
+:func:`gearctl.newton.newton` solves :math:`r(w) = 0` for any discretisation
+(through :class:`gearctl.newton.AtParameters`).
 """
 
 import math
@@ -65,6 +73,7 @@ import numpy as np
 from gearctl.codegen import buffered, compiled
 from gearctl.errors import InputError, NumericalError
 from gearctl.floquet import floquet
+from gearctl.newton import AtParameters, NewtonOptions, NewtonResult, newton
 from gearctl.simulation import period_map, simulate
 
 METHODS = ("shooting", "collocation")
@@ -118,6 +127,10 @@ class Discretisation:
 
     def check(self, w, p, u):
         return None
+
+    def valid(self, w, p):
+        """Whether ``w`` describes an orbit at all (collocation: the switching instants in order)."""
+        return True
 
     def refit(self, w, p, u):
         """``(disc, w0)``: a discretisation fitted to the orbit ``w``, for when :meth:`check` objects."""
@@ -535,10 +548,25 @@ class CollocationProblem(Discretisation):
     def _nodes(self, w):
         return np.asarray(w[: self.N * (self.d + 1) * self.n], float).reshape(self.N, self.d + 1, self.n)
 
+    def _forward(self, w, p):
+        """Indices of the intervals that run forward in time, by start time, with their starts and lengths.
+
+        A switching instant may pass :math:`t = 0` (or :math:`nT`) along a branch: then the first
+        (last) segment runs backward, :math:`\tau_1 < 0`, and the next one covers that stretch
+        forward; the chain of interval maps is still the flow over :math:`[0, nT]`.
+        """
+        start, h = self.mesh_times(self.bounds(w, p))
+        i = np.nonzero(h > 0)[0]
+        i = i[np.argsort(start[i], kind="stable")]
+        return i, start[i], h[i]
+
     def orbit(self, w, p, u):
-        t = self.node_times(self.bounds(w, p))
-        X = self._nodes(w)
-        return np.r_[t.ravel(), self.period(p)], np.hstack([X.reshape(-1, self.n).T, X[0, 0][:, None]])
+        i, _, _ = self._forward(w, p)
+        Tn = self.period(p)
+        t, X = self.node_times(self.bounds(w, p))[i].ravel(), self._nodes(w)[i].reshape(-1, self.n).T
+        inside = (t > 0) & (t < Tn)
+        x0 = self._nodes(w)[0, 0][:, None]
+        return np.r_[0.0, t[inside], Tn], np.hstack([x0, X[:, inside], x0])
 
     def newton_step(self, w, p, u):
         r, dw = self._step(w, p, u, self.mesh)
@@ -564,7 +592,7 @@ class CollocationProblem(Discretisation):
         equal. A floor of a tenth of the mean density keeps intervals where the estimate vanishes.
         Returns ``(rho, h)``.
         """
-        _, h = self.mesh_times(self.bounds(w, p))
+        h = np.abs(self.mesh_times(self.bounds(w, p))[1])
         Z = self._nodes(w)
         scale = 1 + np.ptp(Z.reshape(-1, self.n), axis=0)
         top = np.einsum("r,irs->is", _top_derivative(self.d, self.method.points), Z) / h[:, None] ** self.d / scale
@@ -588,10 +616,11 @@ class CollocationProblem(Discretisation):
         m = self.method
         events = _events(self.model, Trajectory(t, X), p, u, _RESOLVED * Tn / m.intervals) if m.split_at_switches else []
         bounds = np.r_[0.0, [e[0] for e in events], Tn]
-        start, h = self.mesh_times(self.bounds(w, p))
-        grid = np.r_[start, Tn]
-        rho = self.monitor(w, p)[0] if m.adapt else np.ones(self.N)
-        Q = np.r_[0.0, np.cumsum(rho * h)]
+        i, start, h = self._forward(w, p)
+        lo, hi = np.clip(start, 0, Tn), np.clip(start + h, 0, Tn)
+        rho = self.monitor(w, p)[0][i] if m.adapt else np.ones(i.size)
+        grid = np.r_[lo, Tn]
+        Q = np.r_[0.0, np.cumsum(rho * (hi - lo))]
         Qb = np.interp(bounds, grid, Q)
         counts = _allocate(m.intervals, np.diff(Qb))
         starts = []
@@ -605,18 +634,25 @@ class CollocationProblem(Discretisation):
 
     def evaluate(self, w, p, times):
         """The collocation polynomials of ``w`` at ``times`` in [0, nT] (times x states)."""
-        start, h = self.mesh_times(self.bounds(w, p))
-        i = np.clip(np.searchsorted(start, times, side="right") - 1, 0, self.N - 1)
-        s = (np.asarray(times) - start[i]) / h[i]
+        fwd, start, h = self._forward(w, p)
+        k = np.clip(np.searchsorted(start, times, side="right") - 1, 0, fwd.size - 1)
+        i = fwd[k]
+        s = (np.asarray(times) - start[k]) / h[k]
         c = self.c
         basis = np.stack([np.prod([(s - c[j]) / (c[r] - c[j]) for j in range(self.d + 1) if j != r], axis=0)
                           for r in range(self.d + 1)], axis=1)
         return np.einsum("kr,krs->ks", basis, self._nodes(w)[i])
 
+    def valid(self, w, p):
+        tau, Tn = self.bounds(w, p)[1:-1], self.period(p)
+        return bool(np.all(np.diff(tau) > 0) and (tau.size == 0 or tau[-1] - tau[0] < Tn))
+
     def check(self, w, p, u):
+        if not self.valid(w, p):
+            return "the switching instants left their order"
         b = self.bounds(w, p)
         if np.any(np.diff(b) <= 0):
-            return "a switching instant left its place in [0, nT]"
+            return "a switching instant passed t = 0"
         m = self.method
         mean = b[-1] / self.N
         if m.split_at_switches and self.model.functions.switches.size1_out(0):
@@ -640,59 +676,7 @@ class CollocationProblem(Discretisation):
 _EQUIDISTRIBUTED = 3.0
 
 
-# -- Newton and the entry function ------------------------------------------------------------------------
-@dataclass(frozen=True)
-class NewtonResult:
-    w: np.ndarray
-    residual: float
-    iterations: int
-    success: bool
-    message: str
-
-
-def newton(disc, w, p, u, tol=1e-12, max_iter=40):
-    r"""Damped Newton on ``disc.residual(w) = 0`` with the exact sparse Jacobian.
-
-    Stops when :math:`\|r\|_\infty \le` ``tol`` or a full step is below
-    :math:`10^{-13}(1 + \|w\|_\infty)`; a step is halved (up to 1/64) until the
-    residual's norm decreases. Each trial point is evaluated with
-    ``disc.newton_step``, so an accepted point already carries its next correction.
-    """
-    def step(w):
-        try:
-            r, dw = disc.newton_step(w, p, u)
-        except (RuntimeError, np.linalg.LinAlgError):
-            r, dw = disc.residual(w, p, u), np.full_like(w, np.nan)
-        return r, dw, np.abs(r).max()
-
-    w = np.asarray(w, float)
-    r, dw, norm = step(w)
-    if not np.isfinite(norm):
-        return NewtonResult(w, norm, 0, False, "the initial guess gives a non-finite residual")
-    for it in range(1, max_iter + 1):
-        if norm <= tol:
-            return NewtonResult(w, norm, it - 1, True, "converged")
-        if not np.all(np.isfinite(dw)):
-            return NewtonResult(w, norm, it, False, "singular Jacobian (a multiplier at +1, or a grazing "
-                                "contact); try another guess or parameter value")
-        lam = 1.0
-        while True:
-            w_try = w + lam * dw
-            r_try, dw_try, n_try = step(w_try)
-            if np.isfinite(n_try) and (n_try < (1 - 1e-4 * lam) * norm or lam <= 1 / 64):
-                break
-            lam /= 2
-        if not np.isfinite(n_try):
-            return NewtonResult(w, norm, it, False, "Newton step gives a non-finite residual; try a better guess")
-        small = lam == 1 and np.abs(dw).max() <= 1e-13 * (1 + np.abs(w).max())
-        w, r, dw, norm = w_try, r_try, dw_try, n_try
-        if small:
-            return NewtonResult(w, norm, it, True, "converged (step below 1e-13)")
-    ok = norm <= tol
-    return NewtonResult(w, norm, max_iter, ok, "converged" if ok else
-                        f"no convergence in {max_iter} Newton iterations (residual {norm:.2e}); try another guess")
-
-
+# -- the entry function ------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class PeriodicOrbit:
     """A periodic orbit with its monodromy and Floquet analysis (result of :func:`find_orbit`).
@@ -843,7 +827,8 @@ def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=
     u : sequence, optional
         Constant inputs (default zero).
     tol, max_iter : float, int
-        Newton's residual tolerance and iteration limit.
+        Newton's residual tolerance and iteration limit (the :class:`gearctl.newton.NewtonOptions`
+        built from them checks them).
     throw : bool
         Raise :class:`NumericalError` when Newton fails (default); otherwise return
         the last iterate with ``success=False``.
@@ -865,11 +850,12 @@ def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=
     uv = np.zeros(len(model.inputs)) if u is None else np.asarray(u, float).ravel()
     if uv.size != len(model.inputs):
         raise InputError(f"u: expected {len(model.inputs)} input values")
+    options = NewtonOptions(tol=tol, max_iter=max_iter)
     iterations, result, disc = 0, None, None
     for trajectory in _guesses(model, overrides, p, uv, multiple, guess, transient):
         disc, w0 = method.discretise(model, multiple, trajectory, p, uv)
         for refits in range(_REFITS + 1):  # refit while the orbit's switchings or the mesh's balance change
-            result = newton(disc, w0, p, uv, tol, max_iter)
+            result = newton(AtParameters(disc, p, uv), w0, options)
             iterations += result.iterations
             problem = disc.check(result.w, p, uv) if result.success else None
             if problem is not None:
