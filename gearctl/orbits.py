@@ -388,6 +388,7 @@ class Collocation:
 # would merge: there the switching equations are singular (their solutions meet in a fold, like
 # tau_2 - tau_1 ~ sqrt(lambda - lambda_g)) and so is the monodromy built on them.
 _RESOLVED, _UNRESOLVED = 0.5, 1.0
+_OVERSHOOT = 0.01
 
 
 def _events(model, guess, p, u, shortest):
@@ -553,7 +554,8 @@ class CollocationProblem(Discretisation):
 
         A switching instant may pass :math:`t = 0` (or :math:`nT`) along a branch: then the first
         (last) segment runs backward, :math:`\tau_1 < 0`, and the next one covers that stretch
-        forward; the chain of interval maps is still the flow over :math:`[0, nT]`.
+        forward; the chain of interval maps is still the flow over :math:`[0, nT]`. Continuation
+        accepts such a point only a little beyond (:meth:`valid`) and refits the mesh there.
         """
         start, h = self.mesh_times(self.bounds(w, p))
         i = np.nonzero(h > 0)[0]
@@ -589,7 +591,8 @@ class CollocationProblem(Discretisation):
         derivatives :math:`x^{(d)}_i = h_i^{-d}\sum_r L_r^{(d)} z_{i,r}` between neighbouring intervals
         of one segment, :math:`2|x^{(d)}_{i+1} - x^{(d)}_i|/(h_i + h_{i+1})`. The local error of interval
         :math:`i` is about :math:`(h_i\rho_i)^{d+1}`: an equidistributed mesh makes all :math:`h_i\rho_i`
-        equal. A floor of a tenth of the mean density keeps intervals where the estimate vanishes.
+        equal. A floor of a tenth of the mean density keeps intervals where the estimate vanishes;
+        an interval alone in its segment has no estimate and gets the mean density.
         Returns ``(rho, h)``.
         """
         h = np.abs(self.mesh_times(self.bounds(w, p))[1])
@@ -599,11 +602,11 @@ class CollocationProblem(Discretisation):
         jump = 2 * np.abs(np.diff(top, axis=0)).max(axis=1) / (h[1:] + h[:-1])
         same = self._seg[1:] == self._seg[:-1]
         jump[~same] = 0.0
-        sides = np.r_[0.0, jump] + np.r_[jump, 0.0]
-        est = sides / np.maximum(np.r_[0, same] + np.r_[same, 0], 1)
-        rho = est ** (1.0 / (self.d + 1))
-        mean = (h @ rho) / h.sum()
-        return np.maximum(rho, 0.1 * mean + 1e-300), h
+        sides, count = np.r_[0.0, jump] + np.r_[jump, 0.0], np.r_[0, same] + np.r_[same, 0]
+        rho = (sides / np.maximum(count, 1)) ** (1.0 / (self.d + 1))
+        known = count > 0
+        mean = (h[known] @ rho[known]) / h[known].sum() if known.any() else 1.0
+        return np.where(known, np.maximum(rho, 0.1 * mean), mean) + 1e-300, h
 
     def refit(self, w, p, u):
         r"""A discretisation fitted to the orbit ``w``: its contact/separation instants (those lasting
@@ -644,8 +647,12 @@ class CollocationProblem(Discretisation):
         return np.einsum("kr,krs->ks", basis, self._nodes(w)[i])
 
     def valid(self, w, p):
+        """The switching instants in order, and none beyond :math:`[0, nT]` by more than ``_OVERSHOOT``
+        mean intervals (in that margin the periodic image of the kink lies that close to the
+        end of the mesh, so its error stays below the scheme's)."""
         tau, Tn = self.bounds(w, p)[1:-1], self.period(p)
-        return bool(np.all(np.diff(tau) > 0) and (tau.size == 0 or tau[-1] - tau[0] < Tn))
+        margin = _OVERSHOOT * Tn / self.N
+        return bool(np.all(np.diff(tau) > 0) and (tau.size == 0 or (tau[0] > -margin and tau[-1] < Tn + margin)))
 
     def check(self, w, p, u):
         if not self.valid(w, p):
