@@ -35,14 +35,16 @@ Sampled (orbit-targeting) loops -- ``dlqr``, ``place``, ``ogy``, ``periodic-lqr`
       :func:`lifted_lqr` is the lifted discrete solution it is tested against;
     * ``pyragas``: delayed feedback :math:`u = K(x(t - nT) - x(t))`, the delay line sampled at the
       hold instants (lags 0 and :math:`M`). The gain :math:`K = (k_x, k_v)` minimises the spectral
-      radius of the closed-loop multipliers over a grid. By Nakajima (1997) an orbit with an odd
-      number of real multipliers above 1 cannot be stabilised so: refused with a message.
+      radius of the closed-loop multipliers (a grid search, then Nelder--Mead). By Nakajima (1997)
+      an orbit with an odd number of real multipliers above 1 cannot be stabilised so: refused with
+      a message.
 
     Verification is on the **nonlinear** sampled loop: its monodromy on the augmented state
     :math:`z = (e_j, \dots, e_{j-L})` (chain rule through the AD Jacobians of the nonlinear hold
     maps, evaluated on the loop's own trajectory; the tests check it against finite differences),
     a simulation from perturbed states, the effort (RMS and peak of :math:`u`), the capture radius
-    (bisection along 8 directions) and the deviation under seed 002's stochastic perturbations.
+    (a bracketing root search along 8 directions) and the deviation under seed 002's stochastic
+    perturbations.
 
 Seed 002 §4 laws -- ``linear``, ``nonlinear``, ``periodic-signal``, ``constant-load``, ``phase``
     Each is a derived :class:`~gearctl.model.Model` (:func:`law_model`) whose input is replaced by
@@ -334,22 +336,26 @@ def nakajima_count(multipliers, tol=1e-9):
 
 
 def design_pyragas(lin, scale=1.0, grid=21):
-    r"""Delayed feedback gain :math:`K = (k_x, k_v)` minimising the closed-loop spectral radius on a grid.
+    r"""Delayed feedback gain :math:`K = (k_x, k_v)` minimising the closed-loop spectral radius
+    :math:`\rho(K) = \max_i|\mu_i|` of :func:`loop_monodromy`.
 
-    The grid is :math:`[-s, s]^2` with ``grid`` points per axis, then refined twice around the best point.
+    ``scipy.optimize.brute`` on the grid :math:`[-s, s]^n` with ``grid`` points per axis, then
+    Nelder--Mead (``scipy.optimize.minimize``; it needs no gradient of the non-smooth :math:`\rho`)
+    from the best grid point. Returns ``(K, rho)``.
     """
+    from scipy.optimize import brute, minimize
+
     M = lin.G.shape[0]
-    best = (math.inf, None)
-    centre, width = np.zeros(lin.Phi.shape[0]), scale
-    for _ in range(3):
-        axes = [c + np.linspace(-width, width, grid) for c in centre]
-        for K in np.array(np.meshgrid(*axes)).reshape(len(axes), -1).T:
-            law = SampledLaw(_pyragas_terms(K, M), lin)
-            rho = np.abs(np.linalg.eigvals(loop_monodromy(law))).max()
-            if rho < best[0]:
-                best = (rho, K)
-        centre, width = best[1], width * 2.5 / (grid - 1)
-    return np.atleast_2d(best[1]), best[0]
+
+    def radius(K):
+        return float(np.abs(np.linalg.eigvals(loop_monodromy(SampledLaw(_pyragas_terms(K, M), lin)))).max())
+
+    def finish(f, K0, args=()):
+        return minimize(f, K0, args=args, method="Nelder-Mead", options={"xatol": 1e-6 * scale, "fatol": 1e-10})
+
+    ranges = ((-scale, scale),) * lin.Phi.shape[0]
+    K, rho, _, _ = brute(radius, ranges, Ns=grid, full_output=True, finish=finish)
+    return np.atleast_2d(K), float(rho)
 
 
 def _pyragas_terms(K, M):
@@ -786,26 +792,40 @@ def _actuated_overrides(model, p, actuation, a):
 
 
 def _capture_radius(model, p, law, target, scale, steps, periods=40, directions=8):
-    r"""Largest initial deviation :math:`r` captured along each of ``directions`` directions (bisection in
-    :math:`\log r` on :math:`[10^{-4}, 2]\,\cdot` scale); returns the smallest over the directions."""
+    r"""Largest initial deviation :math:`r` captured along each of ``directions`` directions; returns the
+    smallest over the directions.
+
+    A start :math:`x^* + r d` is captured when the loop is within :math:`\epsilon = 10^{-6}(1 + s)`
+    of the target after ``periods`` periods. The border of the captured set along each direction is
+    the root of :math:`\log(\|x(\text{end}) - x^*\| / \epsilon)` in :math:`\log r` on
+    :math:`[10^{-4}, 2]\,s` (``scipy.optimize.elementwise.find_root``, Chandrupatla's bracketing method,
+    all directions in one loop simulation per iteration, to 0.05 in :math:`\log r`), and the radius
+    the captured end of the final bracket: 0 where :math:`10^{-4}s` escapes, :math:`2s` where that
+    is still captured.
+    """
+    from scipy.optimize.elementwise import find_root
+
     n = len(model.states)
     ang = np.arange(directions) * 2 * np.pi / directions
-    D = np.zeros((n, directions))
-    D[0], D[1 % n] = np.cos(ang), np.sin(ang)
-    lo, hi = np.full(directions, 1e-4 * scale), np.full(directions, 2.0 * scale)
+    eps = 1e-6 * (1 + scale)
 
-    def captured(r):
-        X, _ = run_loop(model, p, law, target.state0[:, None] + D * r, periods, steps)
+    def excess(log_r, angle):
+        D = np.zeros((n, angle.size))
+        D[0], D[1 % n] = np.cos(angle), np.sin(angle)
+        X, _ = run_loop(model, p, law, target.state0[:, None] + D * np.exp(log_r), periods, steps)
         d = np.linalg.norm(X[:, :, -1] - target.state0[:, None], axis=0)
-        return d < 1e-6 * (1 + scale)
+        return np.log(np.maximum(d, 1e-300) / eps)
 
-    ok_lo = captured(lo)
-    for _ in range(7):
-        mid = np.sqrt(lo * hi)
-        ok = captured(mid)
-        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-    lo = np.where(ok_lo, lo, 0.0)
-    return float(lo.min())
+    lo, hi = np.full(directions, math.log(1e-4 * scale)), np.full(directions, math.log(2.0 * scale))
+    f_lo, f_hi = excess(lo, ang), excess(hi, ang)
+    radius = np.where(f_hi < 0, 2.0 * scale, 0.0)
+    border = (f_lo < 0) & (f_hi >= 0)
+    if border.any():
+        res = find_root(excess, (lo[border], hi[border]), args=(ang[border],),
+                        tolerances={"xatol": 0.05, "xrtol": 0.0}, maxiter=30)
+        (xl, xr), (fl, _) = res.bracket, res.f_bracket
+        radius[border] = np.exp(np.where(fl < 0, xl, xr))
+    return float(radius.min())
 
 
 def _robustness(model, p, law, target, periods, steps, seed):

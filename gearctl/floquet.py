@@ -72,10 +72,12 @@ class Floquet:
 
 
 def sorted_multipliers(M):
-    """Eigenvalues of ``M`` by decreasing modulus, then by argument (deterministic order)."""
-    mu = np.linalg.eigvals(np.asarray(M, float))
-    order = sorted(range(mu.size), key=lambda i: (-round(abs(mu[i]), 12), round(cmath.phase(mu[i]), 12)))
-    return mu[order].astype(complex)
+    """Eigenvalues of ``M`` (n x n, or batched ... x n x n) by decreasing modulus, ties (moduli equal to
+    12 digits) by increasing argument in (-pi, pi]: the one order of multipliers in gearctl."""
+    mu = np.linalg.eigvals(np.asarray(M, float)).astype(complex)
+    angle = np.arctan2(mu.imag + 0.0, mu.real)  # + 0.0: a real -1 with imaginary part -0.0 has angle pi too
+    order = np.lexsort((np.round(angle, 12), -np.round(np.abs(mu), 12)), axis=-1)
+    return np.take_along_axis(mu, order, axis=-1)
 
 
 def classify(multipliers, tol=1e-9):

@@ -88,6 +88,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from gearctl.errors import InputError
+from gearctl.floquet import sorted_multipliers
 
 METHODS = ("pgf", "floquet", "hill")
 KINDS = ("T", "2T")
@@ -626,13 +627,6 @@ def monodromy(model, P, steps=256, x0=None):
 @lru_cache(maxsize=8)
 def _mapped(f, count):
     return f.map(count)
-
-
-def sorted_multipliers(M):
-    """Floquet multipliers (eigenvalues of M), sorted by decreasing modulus, batched."""
-    rho = np.linalg.eigvals(M)
-    order = np.argsort(-np.abs(rho), axis=-1)
-    return np.take_along_axis(rho, order, axis=-1)
 
 
 def _chart_floquet(model, base, x_ref, param, values, param2, values2, N, K, steps, affine):

@@ -161,6 +161,31 @@ def test_collocation_and_shooting_agree_on_the_smooth_model(wang):
     assert abs(pds[0][0] - pds[1][0]) < 1e-9  # measured 5e-12
 
 
+KINKS = {"eps": 0.2, "Fm": 0.1, "Fah": 0.1, "zeta": 0.05}  # a branch with grazing contacts and t = 0 crossings
+
+
+def _special(branch):
+    return [(s.type, s.value) for s in branch.special_points]
+
+
+@pytest.mark.parametrize("smooth, intervals", [(False, Collocation().intervals), (True, 60)], ids=["exact", "tanh200"])
+def test_collocation_through_the_kinks_finds_shootings_special_points(wang, smooth, intervals):
+    """Omega from 2.5 to 0.5 on the dead zone: along the way contacts shrink to a grazing and vanish,
+    switching instants pass t = 0 and (smoothed) the steep region needs an adapted mesh. Collocation
+    must find shooting's two PD and two LP points and nothing else, and reach the bound (before
+    the refits it reported spurious NS/PD/LP points near the grazing at Omega = 0.7686 and stopped,
+    or, smoothed, 2 to 10 spurious folds)."""
+    model = wang.with_backlash("smooth", 200.0) if smooth else wang
+    ref, coll = (continuation(model, "Omega", (2.5, 0.5), KINKS, method=m)
+                 for m in (Shooting(), Collocation(intervals=intervals)))
+    for b in (ref, coll):
+        assert b.end_reason == "bound reached" and b.points[-1].value == pytest.approx(0.5, abs=1e-12)
+        assert [t for t, _ in _special(b)] == ["PD", "PD", "LP", "LP"]
+        assert all(s.located for s in b.special_points)
+    for (_, v_ref), (_, v) in zip(_special(ref), _special(coll)):
+        assert abs(v - v_ref) < 1e-6  # measured: exact 1e-8, smoothed 4e-7 (shooting 1024 steps: 3e-7)
+
+
 def test_feigenbaum_ratio_of_the_logistic_map():
     r = [3.0, 1 + math.sqrt(6), 3.544090359551925, 3.564407266095]
     d = feigenbaum_ratios(r)
