@@ -24,6 +24,7 @@ _LAZY = {
     "PeriodicOrbit": "gearctl.orbits",
     "Shooting": "gearctl.orbits",
     "Collocation": "gearctl.orbits",
+    "NewtonOptions": "gearctl.newton",
     "Floquet": "gearctl.floquet",
     "sweep": "gearctl.sweep",
     "SweepResult": "gearctl.sweep",

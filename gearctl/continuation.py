@@ -20,7 +20,9 @@ a_\lambda b_\lambda` (``N_w`` unknowns: the mean square of the unknowns approxim
           = \begin{pmatrix} 0 \\ 1 \end{pmatrix}, \qquad t_k \leftarrow t_k/\|t_k\|,
 
 a step of length :math:`h` predicts :math:`z_k + h t_k` and corrects by Newton on
-:math:`r(z) = 0,\ \langle t_k, z - z_k\rangle = h`. Folds are ordinary points of this system.
+:math:`r(z) = 0,\ \langle t_k, z - z_k\rangle = h`: the one Newton of :mod:`gearctl.newton`
+(``options.newton``) on its :class:`~gearctl.newton.BorderedSystem`, which reuses the LU factors of
+the previous point's bordered Jacobian as a chord. Folds are ordinary points of this system.
 The step adapts: it is halved when Newton fails, when the tangent turns by more than
 ``max_angle`` or when a Floquet multiplier moves by more than ``max_multiplier_change``
 (so a sharp turn or a fast-changing test function cannot be stepped over: detection does not
@@ -38,11 +40,12 @@ At every point the monodromy :math:`M` (``disc.sensitivities``) gives the multip
   \prod_{i<j}(\mu_i\mu_j - 1)` (the bialternate product; a polynomial in :math:`M`), counted as
   NS only when the pair that reaches :math:`\mu_i\mu_j = 1` is complex.
 
-A sign change between two points is located by the Illinois variant of regula falsi on
-the arclength :math:`s` between them (each trial a corrector solve on the hyperplane
-:math:`\langle t_a, z - z_a\rangle = s`) until the parameter is known to ``locate_tol``
-(default :math:`10^{-10}`); the :class:`SpecialPoint` keeps its bracket, the precision
-reached and whether it was located or only bracketed.
+A sign change between two points of one discretisation is located by Brent's method
+(``scipy.optimize.brentq``) on the arclength :math:`s` between them (each trial a corrector solve
+on the hyperplane :math:`\langle t_a, z - z_a\rangle = s`) until the parameter is known to
+``locate_tol`` (default :math:`10^{-10}`); a corrector failure ends the search. The
+:class:`SpecialPoint` keeps its bracket, the precision reached and whether it was located or only
+bracketed.
 
 Branch switching at PD
 ----------------------
@@ -66,10 +69,14 @@ zero of the test function, not an interpolation.
 
 The dead zone
 -------------
-On the exact backlash, use shooting (the default): its step-aligned RK4 map is exact at the
-kinks to about :math:`10^{-10}`. Collocation works on the same protocol; when the orbit's
-contact/separation pattern changes (``disc.check``), the mesh is rebuilt from the current
-orbit and the tangent re-oriented, and the continuation goes on.
+Shooting's step-aligned RK4 map is exact at the kinks to about :math:`10^{-10}`. Collocation
+works on the same protocol: after every accepted point ``disc.check`` asks whether the mesh
+still fits the orbit (a contact appeared, shrank towards a grazing or passed :math:`t = 0`, or
+the error monitor is no longer balanced); if not, the test functions are compared first on the
+old discretisation (both points of a sign change always belong to one discretisation), then the
+point is moved onto a refitted mesh (``disc.refit``) by a corrector on the hyperplane normal to
+the tangent's :math:`(x(0), \lambda)` part, the coordinates every mesh shares, which also
+orients the new tangent. ``disc.valid`` rejects a step whose switching instants left their order.
 """
 
 import math

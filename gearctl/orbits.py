@@ -679,8 +679,9 @@ class CollocationProblem(Discretisation):
         return None
 
 
-# An adapted mesh is kept while no interval's h * rho exceeds this many times the mean (AUTO: 2-4).
-_EQUIDISTRIBUTED = 3.0
+# An adapted mesh is kept while no interval's h * rho exceeds twice the mean (3 left errors of 1e-6 in the
+# special points of the smoothed wang2017 at 60 intervals, 2 gives 3e-9 at about the same cost).
+_EQUIDISTRIBUTED = 2.0
 
 
 # -- the entry function ------------------------------------------------------------------------------

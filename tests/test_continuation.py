@@ -24,6 +24,7 @@ from gearctl.cli import main
 from gearctl.continuation import (Branch, ContinuationOptions, cascade, continuation, feigenbaum_ratios,
                                   load_branch, save_branch, two_parameter)
 from gearctl.model import Model, Parameter, State
+from gearctl.newton import NewtonOptions
 from gearctl.orbits import Collocation, Shooting, find_orbit
 
 FAST = Shooting(steps_per_period=64)
@@ -52,6 +53,13 @@ def test_options_are_checked():
         ContinuationOptions(detect=("LP", "BP"))
     with pytest.raises(InputError, match="max_points"):
         ContinuationOptions(max_points=1)
+    with pytest.raises(InputError, match="ContinuationOptions newton: expected a NewtonOptions"):
+        ContinuationOptions(newton=1e-10)
+    for field, bad in (("tol", 0.0), ("tol", math.nan), ("max_iter", 0), ("max_iter", 2.5), ("min_damping", 0.0),
+                       ("min_damping", 2.0)):
+        with pytest.raises(InputError, match=f"NewtonOptions {field}:"):
+            NewtonOptions(**{field: bad})
+    assert ContinuationOptions(newton=NewtonOptions(tol=1e-9)).newton.max_iter == 40
     assert ContinuationOptions(detect="PD").detect == ("PD",)
 
 

@@ -249,6 +249,8 @@ def test_bad_input(wang):
         find_orbit(wang, method="euler")
     with pytest.raises(NumericalError, match="no periodic orbit"):
         find_orbit(wang, {"Omega": 1.45}, guess=[40.0, -40.0], max_iter=2)
+    with pytest.raises(InputError, match="NewtonOptions tol"):
+        find_orbit(wang, {"Omega": 1.45}, tol=-1.0)  # find_orbit's keywords build the one Newton's options
 
 
 # -- CLI ------------------------------------------------------------------------------------------------------
