@@ -81,7 +81,7 @@ orients the new tangent. ``disc.valid`` rejects a step whose switching instants 
 
 import math
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from functools import lru_cache
 
 import numpy as np

@@ -489,7 +489,7 @@ def _collocation_functions(model, multiple, degree, points, counts, components):
 @lru_cache(maxsize=32)
 def _top_derivative(degree, points):
     """:math:`L_r^{(d)}`, the (constant) d-th derivatives of the Lagrange basis on the nodes."""
-    c = np.r_[0.0, ca.collocation_points(degree, points)]
+    c = collocation_coefficients(degree, points)[0]
     return np.array([math.factorial(degree) / np.prod([c[r] - c[j] for j in range(degree + 1) if j != r])
                      for r in range(degree + 1)])
 
@@ -517,9 +517,9 @@ class CollocationProblem(Discretisation):
                         "split_at_switches": method.split_at_switches, "adapt": method.adapt, "switchings": self.K}
         self.c, _, _, self.B = collocation_coefficients(method.degree, method.points)
         self._seg = np.repeat(np.arange(len(counts)), counts)
-        self._ends = np.r_[starts[1:], 1.0]
-        self._ends[np.cumsum(counts)[:-1] - 1] = 1.0  # the last interval of each segment ends at its end
-        self.mesh = np.r_[starts, self._ends - starts]
+        ends = np.r_[starts[1:], 1.0]
+        ends[np.cumsum(counts)[:-1] - 1] = 1.0  # the last interval of each segment ends at its end
+        self.mesh = np.r_[starts, ends - starts]
         self._res, self._jac_w, self._jac, self._step, self._sens = _collocation_functions(
             model, multiple, method.degree, method.points, counts, components)
         self._res, self._step, self._sens = buffered(self._res), buffered(self._step), buffered(self._sens)
@@ -550,7 +550,7 @@ class CollocationProblem(Discretisation):
         return np.asarray(w[: self.N * (self.d + 1) * self.n], float).reshape(self.N, self.d + 1, self.n)
 
     def _forward(self, w, p):
-        """Indices of the intervals that run forward in time, by start time, with their starts and lengths.
+        r"""Indices of the intervals that run forward in time, by start time, with their starts and lengths.
 
         A switching instant may pass :math:`t = 0` (or :math:`nT`) along a branch: then the first
         (last) segment runs backward, :math:`\tau_1 < 0`, and the next one covers that stretch
@@ -586,7 +586,7 @@ class CollocationProblem(Discretisation):
 
     def monitor(self, w, p):
         r"""The error monitor of AUTO's mesh adaptation: per interval the density
-        :math:`\rho_i = \max_s |x_s^{(d+1)}|^{1/(d+1)}/(1 + \operatorname{ptp} x_s)^{1/(d+1)}`, with the
+        :math:`\rho_i = (\max_s |x_s^{(d+1)}|/(1 + \operatorname{ptp} x_s))^{1/(d+1)}`, with the
         (d+1)-th derivative estimated from the jumps of the collocation polynomials' constant d-th
         derivatives :math:`x^{(d)}_i = h_i^{-d}\sum_r L_r^{(d)} z_{i,r}` between neighbouring intervals
         of one segment, :math:`2|x^{(d)}_{i+1} - x^{(d)}_i|/(h_i + h_{i+1})`. The local error of interval
@@ -617,7 +617,8 @@ class CollocationProblem(Discretisation):
         Tn = self.period(p)
         t, X = self.orbit(w, p, u)
         m = self.method
-        events = _events(self.model, Trajectory(t, X), p, u, _RESOLVED * Tn / m.intervals) if m.split_at_switches else []
+        shortest = _RESOLVED * Tn / m.intervals
+        events = _events(self.model, Trajectory(t, X), p, u, shortest) if m.split_at_switches else []
         bounds = np.r_[0.0, [e[0] for e in events], Tn]
         i, start, h = self._forward(w, p)
         lo, hi = np.clip(start, 0, Tn), np.clip(start + h, 0, Tn)
@@ -809,7 +810,7 @@ def _guesses(model, overrides, p, u, multiple, guess, transient):
     return out
 
 
-_REFITS = 6
+_REFITS = 6  # refits of a discretisation to its own solution before giving up (2-3 usually settle it)
 
 
 def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=None, tol=1e-12,

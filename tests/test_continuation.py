@@ -191,7 +191,7 @@ def test_collocation_through_the_kinks_finds_shootings_special_points(wang, smoo
         assert [t for t, _ in _special(b)] == ["PD", "PD", "LP", "LP"]
         assert all(s.located for s in b.special_points)
     for (_, v_ref), (_, v) in zip(_special(ref), _special(coll)):
-        assert abs(v - v_ref) < 1e-6  # measured: exact 1e-8, smoothed 4e-7 (shooting 1024 steps: 3e-7)
+        assert abs(v - v_ref) < 1e-6  # measured: exact 8e-9, smoothed 6e-8 (RK4's error; at 1024 steps 3e-9)
 
 
 def test_feigenbaum_ratio_of_the_logistic_map():
