@@ -13,6 +13,7 @@ BifurcationKit's ``Newton.jl`` serves its PALC corrector with the same ``NewtonP
 """
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -151,7 +152,9 @@ class Factors:
         else:
             if not np.all(np.isfinite(A)):
                 raise RuntimeError("non-finite Jacobian")
-            lu, piv = sla.lu_factor(A, check_finite=False)
+            with warnings.catch_warnings():  # an exactly singular matrix is reported below, as an error
+                warnings.simplefilter("ignore", sla.LinAlgWarning)
+                lu, piv = sla.lu_factor(A, check_finite=False)
             if not np.all(np.abs(np.diag(lu)) > 0):
                 raise RuntimeError("singular bordered Jacobian")
             self.solve = lambda b: sla.lu_solve((lu, piv), b, check_finite=False)
