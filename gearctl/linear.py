@@ -88,6 +88,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from gearctl.errors import InputError
+from gearctl.floquet import sorted_multipliers
 
 METHODS = ("pgf", "floquet", "hill")
 KINDS = ("T", "2T")
@@ -617,13 +618,6 @@ def monodromy(model, P, steps=256, x0=None):
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, float)
     run = engine(model).run(np.tile(x0, (count, 1)), P, steps_per_period=int(steps), count=int(steps), tangent="x")
     return run.tangent
-
-
-def sorted_multipliers(M):
-    """Floquet multipliers (eigenvalues of M), sorted by decreasing modulus, batched."""
-    rho = np.linalg.eigvals(M)
-    order = np.argsort(-np.abs(rho), axis=-1)
-    return np.take_along_axis(rho, order, axis=-1)
 
 
 def _chart_floquet(model, base, x_ref, param, values, param2, values2, N, K, steps, affine):

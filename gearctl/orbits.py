@@ -18,7 +18,7 @@ One entry function, :func:`find_orbit`, with the method as an object:
     parameters and the inputs come from the tangent carried through the same steps. For
     the continuous dead-zone field the saltation matrix at a switching is the identity, so
     these derivatives are the monodromy of the true flow up to the integration error.
-:class:`Collocation` ``(intervals=60, degree=4, points="legendre", split_at_switches=True)``
+:class:`Collocation` ``(intervals=60, degree=4, points="legendre", split_at_switches=True, adapt=True)``
     Orthogonal collocation of degree ``d`` on ``intervals`` mesh intervals over
     :math:`[0, nT]`, the interpolating polynomial through the interval's start and
     its ``d`` Gauss--Legendre (or Radau) points. The dead zone's kinks would reduce
@@ -27,9 +27,15 @@ One entry function, :func:`find_orbit`, with the method as an object:
     :math:`g_{c_k}(\tau_k, x(\tau_k)) = 0` (the model's switching functions), found
     from the initial guess and refined with the solution by Newton; inside a segment
     the field is smooth and Gauss collocation keeps its order :math:`2d` at the mesh
-    points. If the converged orbit crosses a switching surface where the mesh does
-    not expect it, the mesh is rebuilt from that orbit and the solve repeated. With
-    ``split_at_switches=False`` (or a smooth model) the mesh is uniform.
+    points. A contact or separation shorter than half a mean interval is left inside an
+    interval: at a grazing the two instants around it would merge, where their equations are
+    singular. The mesh is **adapted** as in AUTO: its points equidistribute the error monitor
+    :math:`|x^{(d+1)}|^{1/(d+1)}` of the solution, over the segments and inside each.
+    Whenever the converged orbit no longer fits the mesh (``disc.check``: a crossing where
+    the mesh does not expect it, a contact grown too short, the error no longer balanced),
+    the mesh is refitted to that orbit (``disc.refit``) and the solve repeated. With
+    ``split_at_switches=False`` (or a smooth model) there is one segment; with
+    ``adapt=False`` the intervals are uniform on each segment.
 
 The shared protocol
 -------------------
@@ -44,13 +50,16 @@ control code use only these members and never branch on the method::
     disc.orbit(w, p, u)             -> (t, X)   states x time over [0, nT]
     disc.sensitivities(w, p, u)     -> (M, dx(nT)/dp, dx(nT)/du) of the nT map from x(0)
     disc.trace_integral(w, p, u)    -> integral of tr df/dx along the orbit (Liouville)
+    disc.valid(w, p)                -> whether w describes an orbit (its switching instants in order)
     disc.check(w, p, u)             -> None, or why the discretisation no longer fits the orbit
+    disc.refit(w, p, u)             -> (disc, w0) fitted to that orbit (switchings, adapted mesh)
     disc.newton_step(w, p, u)       -> (r, -J^-1 r)  (one fused call where it pays)
     method.discretise(model, multiple, guess, p, u) -> (disc, w0)
 
 ``w`` is a flat vector of the discretisation's unknowns; ``p`` the full parameter
 vector (model order) and ``u`` the constant inputs. The Jacobians are exact (AD).
-:func:`newton` solves :math:`r(w) = 0` for any discretisation.
+:func:`gearctl.newton.newton` solves :math:`r(w) = 0` for any discretisation
+(through :class:`gearctl.newton.AtParameters`).
 """
 
 import math
@@ -64,6 +73,7 @@ from gearctl.codegen import buffered
 from gearctl.engine import Segments
 from gearctl.errors import InputError, NumericalError
 from gearctl.floquet import floquet
+from gearctl.newton import AtParameters, NewtonOptions, NewtonResult, newton
 from gearctl.simulation import simulate
 
 METHODS = ("shooting", "collocation")
@@ -117,6 +127,14 @@ class Discretisation:
 
     def check(self, w, p, u):
         return None
+
+    def valid(self, w, p):
+        """Whether ``w`` describes an orbit at all (collocation: the switching instants in order)."""
+        return True
+
+    def refit(self, w, p, u):
+        """``(disc, w0)``: a discretisation fitted to the orbit ``w``, for when :meth:`check` objects."""
+        return self, np.asarray(w, float)
 
     def newton_step(self, w, p, u):
         """``(r, dw)``: the residual at ``w`` and the Newton correction :math:`-J^{-1}r`."""
@@ -279,20 +297,24 @@ class Collocation:
     Parameters
     ----------
     intervals : int
-        Mesh intervals over the whole orbit :math:`[0, nT]` (distributed over the
-        smooth segments in proportion to their length, at least one each).
+        Mesh intervals over the whole orbit :math:`[0, nT]`.
     degree : int
         Collocation degree :math:`d` (1..9); Gauss--Legendre is of order :math:`2d`
         at the mesh points on smooth segments.
     points : {"legendre", "radau"}
     split_at_switches : bool
         Put mesh points at the contact/separation instants, found with the solution.
+    adapt : bool
+        Equidistribute the mesh on the solution's error monitor (see
+        :meth:`CollocationProblem.monitor`); otherwise the intervals are uniform on each
+        segment, in number proportional to its length.
     """
 
     intervals: int = 60
     degree: int = 4
     points: str = "legendre"
     split_at_switches: bool = True
+    adapt: bool = True
     name = "collocation"
 
     def __post_init__(self):
@@ -305,32 +327,49 @@ class Collocation:
 
     def discretise(self, model, multiple, guess, p, u):
         Tn = multiple * model.excitation_period(p)
-        events = _events(model, guess, p, u) if self.split_at_switches else []
+        events = _events(model, guess, p, u, _RESOLVED * Tn / self.intervals) if self.split_at_switches else []
         bounds = np.r_[0.0, [e[0] for e in events], Tn]
         counts = _allocate(self.intervals, np.diff(bounds))
-        disc = CollocationProblem(model, multiple, self, counts, tuple(e[1] for e in events))
+        starts = np.concatenate([np.arange(k) / k for k in counts])
+        disc = CollocationProblem(model, multiple, self, counts, tuple(e[1] for e in events), starts)
         t_nodes = disc.node_times(bounds)
         X = guess.at(t_nodes.ravel()).reshape(disc.n, *t_nodes.shape)
         w0 = np.r_[X.transpose(1, 2, 0).ravel(), bounds[1:-1]]
         return disc, w0
 
 
-def _events(model, guess, p, u):
-    """Sign changes of the switching functions along ``guess``: [(time, component)], sorted, merged."""
+# A contact or a separation shorter than _RESOLVED mean intervals nT/N is left inside a mesh interval,
+# one longer than _UNRESOLVED gets its own mesh points. Nearer a grazing the two switching instants
+# would merge: there the switching equations are singular (their solutions meet in a fold, like
+# tau_2 - tau_1 ~ sqrt(lambda - lambda_g)) and so is the monodromy built on them.
+_RESOLVED, _UNRESOLVED = 0.5, 1.0
+_OVERSHOOT = 0.01
+
+
+def _events(model, guess, p, u, shortest):
+    r"""Sign changes of the switching functions along ``guess``: [(time, component)], sorted, merged.
+
+    A contact or separation lasting less than ``shortest`` (between two successive sign changes of
+    one switching function, cyclically on the periodic orbit) is dropped with both its ends.
+    """
     f = model.functions.switches
     if f.size1_out(0) == 0:
         return []
     g = _on(model, "switches", guess.t, guess.x, p, u)[0]
+    span = guess.t[-1] - guess.t[0]
     events = []
     for c, gc in enumerate(g):
         nz = np.nonzero(gc)[0]  # a sample exactly on the surface (a mesh point placed there) is skipped over
+        times = []
         for i, j in zip(nz[:-1], nz[1:]):
             if gc[i] * gc[j] < 0:
                 t, dt = guess.t[i], guess.t[j] - guess.t[i]
-                events.append((guess.t[i + 1] if j > i + 1 else t + gc[i] / (gc[i] - gc[j]) * dt, c))
+                times.append(guess.t[i + 1] if j > i + 1 else t + gc[i] / (gc[i] - gc[j]) * dt)
+        short = np.diff(np.r_[times, times[:1] + span]) < shortest if len(times) > 1 else np.zeros(len(times), bool)
+        keep = ~(short | np.roll(short, 1))  # the gap k lies between times k and k + 1
+        events += [(t, c) for t, k in zip(times, keep) if k]
     events.sort()
     merged = []
-    span = guess.t[-1] - guess.t[0]
     for e in events:  # coincident surfaces (b = 0): one mesh point serves both
         if not merged or e[0] - merged[-1][0] > 1e-9 * span:
             merged.append(e)
@@ -350,7 +389,12 @@ def _allocate(total, lengths):
 
 @lru_cache(maxsize=32)
 def _collocation_functions(model, multiple, degree, points, counts, components):
-    """Residual and Jacobians of the collocation equations for one mesh layout (built once per layout)."""
+    """Residual and Jacobians of the collocation equations for one mesh layout (built once per layout).
+
+    Every Function takes ``(w, p, u, mesh)``: ``mesh`` holds, for each interval, where it starts
+    within its segment as a fraction of the segment, then its width as such a fraction; so an
+    adapted mesh with the same number of intervals per segment reuses the Functions.
+    """
     n, d, N, K = len(model.states), degree, sum(counts), len(components)
     s, fn = model.symbolic, model.functions
     c, C, D, _ = collocation_coefficients(degree, points)
@@ -362,15 +406,14 @@ def _collocation_functions(model, multiple, degree, points, counts, components):
     interval = ca.Function("interval", [xi, Xc, xnext, ti, hi, p, u],
                            [ca.vertcat(*coll, xnext - ca.mtimes(Zi, ca.DM(D)))])
     W = ca.SX.sym("w", N * (d + 1) * n + K)  # SX throughout: sparse AD and no expansion step
-    XN, P, U = ca.SX.sym("xN", n), ca.SX.sym("p", p.numel()), ca.SX.sym("u", u.numel())
+    XN, P, U, mesh = ca.SX.sym("xN", n), ca.SX.sym("p", p.numel()), ca.SX.sym("u", u.numel()), ca.SX.sym("mesh", 2 * N)
     V = ca.reshape(W[: N * (d + 1) * n], n * (d + 1), N)
     tau = W[N * (d + 1) * n:]
     bounds = ca.vertcat(0, tau, multiple * fn.period(P))
-    seg = np.repeat(np.arange(len(counts)), counts)
-    local = np.concatenate([np.arange(k) for k in counts])
-    H = (bounds[1:] - bounds[:-1]) / ca.DM(counts)
-    h = ca.reshape(H[seg.tolist()], N, 1)
-    t0 = ca.reshape(bounds[seg.tolist()], N, 1) + ca.DM(local) * h
+    S = ca.DM(np.eye(len(counts))[np.repeat(np.arange(len(counts)), counts)])  # interval -> its segment
+    L = ca.mtimes(S, bounds[1:] - bounds[:-1])
+    h = L * mesh[N:]
+    t0 = ca.mtimes(S, bounds[:-1]) + L * mesh[:N]
     starts = V[:n, :]
     nexts = ca.horzcat(starts[:, 1:], XN)
     R = interval.map(N)(starts, ca.reshape(V[n:, :], n, d * N), nexts, t0.T, h.T, P, U)
@@ -380,22 +423,30 @@ def _collocation_functions(model, multiple, degree, points, counts, components):
     R_open = ca.vertcat(R, *sw)
     # one sparse Jacobian of the open problem (x_N free) in every argument; the periodic problem's follows
     nw, npar = W.numel(), P.numel()
-    J_all = ca.Function("open_jacobian", [W, XN, P, U], [R_open, ca.jacobian(R_open, ca.vertcat(W, XN, P, U))])
-    Wm, Pm, Um = ca.MX.sym("w", nw), ca.MX.sym("p", npar), ca.MX.sym("u", U.numel())
-    r, J = J_all(Wm, Wm[:n], Pm, Um)
+    J_all = ca.Function("open_jacobian", [W, XN, P, U, mesh], [R_open, ca.jacobian(R_open, ca.vertcat(W, XN, P, U))])
+    Wm, Pm, Um, Mm = ca.MX.sym("w", nw), ca.MX.sym("p", npar), ca.MX.sym("u", U.numel()), ca.MX.sym("mesh", 2 * N)
+    r, J = J_all(Wm, Wm[:n], Pm, Um, Mm)
     Jw, JxN, Jp, Ju = J[:, :nw], J[:, nw:nw + n], J[:, nw + n:nw + n + npar], J[:, nw + n + npar:]
     J_per = Jw + ca.horzcat(JxN, ca.MX(J.size1(), nw - n))  # x_N = x_0
-    names = ["w", "p", "u"]
-    res = ca.Function("residual", [W, P, U], [ca.substitute(R_open, XN, W[:n])], names, ["r"])
-    jac_w = ca.Function("jacobian_w", [Wm, Pm, Um], [J_per], names, ["J"])
-    jac = ca.Function("jacobian", [Wm, Pm, Um], [J_per, Jp, Ju], names, ["J", "Jp", "Ju"])
+    names = ["w", "p", "u", "mesh"]
+    res = ca.Function("residual", [W, P, U, mesh], [ca.substitute(R_open, XN, W[:n])], names, ["r"])
+    jac_w = ca.Function("jacobian_w", [Wm, Pm, Um, Mm], [J_per], names, ["J"])
+    jac = ca.Function("jacobian", [Wm, Pm, Um, Mm], [J_per, Jp, Ju], names, ["J", "Jp", "Ju"])
     # the Newton step and the sensitivities as single calls (sparse QR inside CasADi);
     # sensitivities: implicit-function theorem on the open problem, unknowns other than x_0
-    step = ca.Function("newton_step", [Wm, Pm, Um], [r, -ca.solve(J_per, r, "qr")], names, ["r", "dw"])
+    step = ca.Function("newton_step", [Wm, Pm, Um, Mm], [r, -ca.solve(J_per, r, "qr")], names, ["r", "dw"])
     sol = -ca.solve(ca.horzcat(Jw[:, n:], JxN), ca.horzcat(Jw[:, :n], Jp, Ju), "qr")[-n:, :]
-    sens = ca.Function("sensitivities", [Wm, Pm, Um], [sol[:, :n], sol[:, n:n + npar], sol[:, n + npar:]],
+    sens = ca.Function("sensitivities", [Wm, Pm, Um, Mm], [sol[:, :n], sol[:, n:n + npar], sol[:, n + npar:]],
                        names, ["M", "dxT_dp", "dxT_du"])
     return res, jac_w, jac, step, sens
+
+
+@lru_cache(maxsize=32)
+def _top_derivative(degree, points):
+    """:math:`L_r^{(d)}`, the (constant) d-th derivatives of the Lagrange basis on the nodes."""
+    c = collocation_coefficients(degree, points)[0]
+    return np.array([math.factorial(degree) / np.prod([c[r] - c[j] for j in range(degree + 1) if j != r])
+                     for r in range(degree + 1)])
 
 
 class CollocationProblem(Discretisation):
@@ -406,19 +457,24 @@ class CollocationProblem(Discretisation):
     :math:`L_r` on the nodes :math:`c_0 = 0, c_1..c_d`:
     :math:`\sum_r L_r'(c_j) z_r = h_i f(t_i + c_j h_i, z_j)` (:math:`j = 1..d`) and
     :math:`x_{i+1} = \sum_r L_r(1) z_r`; per switching :math:`g_{c_k}(\tau_k, x(\tau_k)) = 0`.
+    The mesh points of segment :math:`k` sit at fixed fractions :math:`\xi` of it,
+    :math:`t = \tau_k + \xi(\tau_{k+1} - \tau_k)` (``starts``: each interval's :math:`\xi`).
     The monodromy follows from the implicit-function theorem on the same equations
     with :math:`x_N` free: :math:`\partial x_N/\partial x_0 = -[A^{-1}B]_{x_N}`, which is the
     monodromy of the collocation scheme (Gauss--Legendre IRK on the variational equation).
     """
 
-    def __init__(self, model, multiple, method, counts, components):
-        self.model, self.multiple = model, multiple
+    def __init__(self, model, multiple, method, counts, components, starts):
+        self.model, self.multiple, self.method = model, multiple, method
         self.n, self.d, self.counts, self.components = len(model.states), method.degree, counts, components
         self.N, self.K = sum(counts), len(components)
         self.options = {"intervals": self.N, "degree": method.degree, "points": method.points,
-                        "split_at_switches": method.split_at_switches, "switchings": self.K}
+                        "split_at_switches": method.split_at_switches, "adapt": method.adapt, "switchings": self.K}
         self.c, _, _, self.B = collocation_coefficients(method.degree, method.points)
-        self._local = np.concatenate([np.arange(k) for k in counts])
+        self._seg = np.repeat(np.arange(len(counts)), counts)
+        ends = np.r_[starts[1:], 1.0]
+        ends[np.cumsum(counts)[:-1] - 1] = 1.0  # the last interval of each segment ends at its end
+        self.mesh = np.r_[starts, ends - starts]
         self._res, self._jac_w, self._jac, self._step, self._sens = _collocation_functions(
             model, multiple, method.degree, method.points, counts, components)
         self._res, self._step, self._sens = buffered(self._res), buffered(self._step), buffered(self._sens)
@@ -426,35 +482,55 @@ class CollocationProblem(Discretisation):
     def bounds(self, w, p):
         return np.r_[0.0, np.asarray(w[len(w) - self.K:], float) if self.K else [], self.period(p)]
 
+    def mesh_times(self, bounds):
+        """Starts and lengths of the intervals for segment boundaries ``bounds``."""
+        L = np.diff(bounds)[self._seg]
+        return bounds[:-1][self._seg] + L * self.mesh[:self.N], L * self.mesh[self.N:]
+
     def node_times(self, bounds):
         """Times of the nodes (intervals x (d + 1)) for segment boundaries ``bounds``."""
-        h = np.repeat(np.diff(bounds) / self.counts, self.counts)
-        start = np.repeat(bounds[:-1], self.counts) + self._local * h
+        start, h = self.mesh_times(bounds)
         return start[:, None] + self.c[None, :] * h[:, None]
 
     def residual(self, w, p, u):
-        return self._res(w, p, u)[0].ravel()
+        return self._res(w, p, u, self.mesh)[0].ravel()
 
     def jacobian(self, w, p, u, wrt_params=True):
         if not wrt_params:
-            return self._jac_w(w, p, u).sparse().tocsc(), None, None
-        J, Jp, Ju = self._jac(w, p, u)
+            return self._jac_w(w, p, u, self.mesh).sparse().tocsc(), None, None
+        J, Jp, Ju = self._jac(w, p, u, self.mesh)
         return J.sparse().tocsc(), np.array(Jp), np.array(Ju)
 
     def _nodes(self, w):
         return np.asarray(w[: self.N * (self.d + 1) * self.n], float).reshape(self.N, self.d + 1, self.n)
 
+    def _forward(self, w, p):
+        r"""Indices of the intervals that run forward in time, by start time, with their starts and lengths.
+
+        A switching instant may pass :math:`t = 0` (or :math:`nT`) along a branch: then the first
+        (last) segment runs backward, :math:`\tau_1 < 0`, and the next one covers that stretch
+        forward; the chain of interval maps is still the flow over :math:`[0, nT]`. Continuation
+        accepts such a point only a little beyond (:meth:`valid`) and refits the mesh there.
+        """
+        start, h = self.mesh_times(self.bounds(w, p))
+        i = np.nonzero(h > 0)[0]
+        i = i[np.argsort(start[i], kind="stable")]
+        return i, start[i], h[i]
+
     def orbit(self, w, p, u):
-        t = self.node_times(self.bounds(w, p))
-        X = self._nodes(w)
-        return np.r_[t.ravel(), self.period(p)], np.hstack([X.reshape(-1, self.n).T, X[0, 0][:, None]])
+        i, _, _ = self._forward(w, p)
+        Tn = self.period(p)
+        t, X = self.node_times(self.bounds(w, p))[i].ravel(), self._nodes(w)[i].reshape(-1, self.n).T
+        inside = (t > 0) & (t < Tn)
+        x0 = self._nodes(w)[0, 0][:, None]
+        return np.r_[0.0, t[inside], Tn], np.hstack([x0, X[:, inside], x0])
 
     def newton_step(self, w, p, u):
-        r, dw = self._step(w, p, u)
+        r, dw = self._step(w, p, u, self.mesh)
         return r.ravel(), dw.ravel()
 
     def sensitivities(self, w, p, u):
-        return self._sens(w, p, u)
+        return self._sens(w, p, u, self.mesh)
 
     def trace_integral(self, w, p, u):
         t = self.node_times(self.bounds(w, p))
@@ -463,79 +539,108 @@ class CollocationProblem(Discretisation):
         h = (t[:, 1] - t[:, 0]) / self.c[1]
         return float(np.sum(h * (tr.reshape(self.N, self.d + 1) @ self.B)))
 
+    def monitor(self, w, p):
+        r"""The error monitor of AUTO's mesh adaptation: per interval the density
+        :math:`\rho_i = (\max_s |x_s^{(d+1)}|/(1 + \operatorname{ptp} x_s))^{1/(d+1)}`, with the
+        (d+1)-th derivative estimated from the jumps of the collocation polynomials' constant d-th
+        derivatives :math:`x^{(d)}_i = h_i^{-d}\sum_r L_r^{(d)} z_{i,r}` between neighbouring intervals
+        of one segment, :math:`2|x^{(d)}_{i+1} - x^{(d)}_i|/(h_i + h_{i+1})`. The local error of interval
+        :math:`i` is about :math:`(h_i\rho_i)^{d+1}`: an equidistributed mesh makes all :math:`h_i\rho_i`
+        equal. A floor of a tenth of the mean density keeps intervals where the estimate vanishes;
+        an interval alone in its segment has no estimate and gets the mean density.
+        Returns ``(rho, h)``.
+        """
+        h = np.abs(self.mesh_times(self.bounds(w, p))[1])
+        Z = self._nodes(w)
+        scale = 1 + np.ptp(Z.reshape(-1, self.n), axis=0)
+        top = np.einsum("r,irs->is", _top_derivative(self.d, self.method.points), Z) / h[:, None] ** self.d / scale
+        jump = 2 * np.abs(np.diff(top, axis=0)).max(axis=1) / (h[1:] + h[:-1])
+        same = self._seg[1:] == self._seg[:-1]
+        jump[~same] = 0.0
+        sides, count = np.r_[0.0, jump] + np.r_[jump, 0.0], np.r_[0, same] + np.r_[same, 0]
+        rho = (sides / np.maximum(count, 1)) ** (1.0 / (self.d + 1))
+        known = count > 0
+        mean = (h[known] @ rho[known]) / h[known].sum() if known.any() else 1.0
+        return np.where(known, np.maximum(rho, 0.1 * mean), mean) + 1e-300, h
+
+    def refit(self, w, p, u):
+        r"""A discretisation fitted to the orbit ``w``: its contact/separation instants (those lasting
+        longer than ``_RESOLVED`` mean intervals), the intervals shared out over the segments and
+        placed in each so that :math:`\int\rho\,dt` (:meth:`monitor`) is the same on every interval
+        (with ``adapt``; otherwise uniform), and the unknowns interpolated with the collocation
+        polynomials. Returns ``(disc, w0)``."""
+        Tn = self.period(p)
+        t, X = self.orbit(w, p, u)
+        m = self.method
+        shortest = _RESOLVED * Tn / m.intervals
+        events = _events(self.model, Trajectory(t, X), p, u, shortest) if m.split_at_switches else []
+        bounds = np.r_[0.0, [e[0] for e in events], Tn]
+        i, start, h = self._forward(w, p)
+        lo, hi = np.clip(start, 0, Tn), np.clip(start + h, 0, Tn)
+        rho = self.monitor(w, p)[0][i] if m.adapt else np.ones(i.size)
+        grid = np.r_[lo, Tn]
+        Q = np.r_[0.0, np.cumsum(rho * (hi - lo))]
+        Qb = np.interp(bounds, grid, Q)
+        counts = _allocate(m.intervals, np.diff(Qb))
+        starts = []
+        for k, count in enumerate(counts):
+            times = np.interp(Qb[k] + (Qb[k + 1] - Qb[k]) * np.arange(count) / count, Q, grid)
+            starts.append((times - bounds[k]) / (bounds[k + 1] - bounds[k]))
+        disc = CollocationProblem(self.model, self.multiple, m, counts, tuple(e[1] for e in events),
+                                  np.concatenate(starts))
+        X = self.evaluate(w, p, disc.node_times(bounds).ravel())
+        return disc, np.r_[X.reshape(disc.N, disc.d + 1, self.n).ravel(), bounds[1:-1]]
+
+    def evaluate(self, w, p, times):
+        """The collocation polynomials of ``w`` at ``times`` in [0, nT] (times x states)."""
+        fwd, start, h = self._forward(w, p)
+        k = np.clip(np.searchsorted(start, times, side="right") - 1, 0, fwd.size - 1)
+        i = fwd[k]
+        s = (np.asarray(times) - start[k]) / h[k]
+        c = self.c
+        basis = np.stack([np.prod([(s - c[j]) / (c[r] - c[j]) for j in range(self.d + 1) if j != r], axis=0)
+                          for r in range(self.d + 1)], axis=1)
+        return np.einsum("kr,krs->ks", basis, self._nodes(w)[i])
+
+    def valid(self, w, p):
+        """The switching instants in order, and none beyond :math:`[0, nT]` by more than ``_OVERSHOOT``
+        mean intervals (in that margin the periodic image of the kink lies that close to the
+        end of the mesh, so its error stays below the scheme's)."""
+        tau, Tn = self.bounds(w, p)[1:-1], self.period(p)
+        margin = _OVERSHOOT * Tn / self.N
+        return bool(np.all(np.diff(tau) > 0) and (tau.size == 0 or (tau[0] > -margin and tau[-1] < Tn + margin)))
+
     def check(self, w, p, u):
+        if not self.valid(w, p):
+            return "the switching instants left their order"
         b = self.bounds(w, p)
         if np.any(np.diff(b) <= 0):
-            return "a switching instant left its place in [0, nT]"
-        f = self.model.functions.switches
-        if f.size1_out(0) == 0 or not self.options["split_at_switches"]:
-            return None
-        t, X = self.orbit(w, p, u)
-        g = _on(self.model, "switches", t, X, p, u)[0]
-        seg = np.r_[np.repeat(np.arange(len(self.counts)), np.array(self.counts) * (self.d + 1)), len(self.counts) - 1]
-        scale = 1e-9 * (1 + np.abs(g).max())
-        for k in range(len(self.counts)):
-            gk = g[:, seg == k]
-            for row in gk:
-                big = row[np.abs(row) > scale]
-                if big.size and big.min() < 0 < big.max():
-                    return f"the orbit crosses a switching surface inside mesh segment {k}"
+            return "a switching instant passed t = 0"
+        m = self.method
+        mean = b[-1] / self.N
+        if m.split_at_switches and self.model.functions.switches.size1_out(0):
+            for c in set(self.components):
+                tau = b[1:-1][np.array(self.components) == c]
+                if tau.size > 1 and np.diff(np.r_[tau, tau[0] + b[-1]]).min() < _RESOLVED * mean:
+                    return "a contact or separation became too short for its own mesh points (grazing)"
+            t, X = self.orbit(w, p, u)
+            events = _events(self.model, Trajectory(t, X), p, u, _UNRESOLVED * mean)
+            if any(np.abs(b[1:-1] - e[0]).min(initial=np.inf) > 1e-6 * b[-1] for e in events):
+                return "the orbit crosses a switching surface inside a mesh segment"
+        if m.adapt:
+            rho, h = self.monitor(w, p)
+            q = rho * h
+            if q.max() > _EQUIDISTRIBUTED * q.mean():
+                return "the mesh no longer equidistributes the error monitor"
         return None
 
 
-# -- Newton and the entry function ------------------------------------------------------------------------
-@dataclass(frozen=True)
-class NewtonResult:
-    w: np.ndarray
-    residual: float
-    iterations: int
-    success: bool
-    message: str
+# An adapted mesh is kept while no interval's h * rho exceeds twice the mean (3 left errors of 1e-6 in the
+# special points of the smoothed wang2017 at 60 intervals, 2 gives 3e-9 at about the same cost).
+_EQUIDISTRIBUTED = 2.0
 
 
-def newton(disc, w, p, u, tol=1e-12, max_iter=40):
-    r"""Damped Newton on ``disc.residual(w) = 0`` with the exact sparse Jacobian.
-
-    Stops when :math:`\|r\|_\infty \le` ``tol`` or a full step is below
-    :math:`10^{-13}(1 + \|w\|_\infty)`; a step is halved (up to 1/64) until the
-    residual's norm decreases. Each trial point is evaluated with
-    ``disc.newton_step``, so an accepted point already carries its next correction.
-    """
-    def step(w):
-        try:
-            r, dw = disc.newton_step(w, p, u)
-        except (RuntimeError, np.linalg.LinAlgError):
-            r, dw = disc.residual(w, p, u), np.full_like(w, np.nan)
-        return r, dw, np.abs(r).max()
-
-    w = np.asarray(w, float)
-    r, dw, norm = step(w)
-    if not np.isfinite(norm):
-        return NewtonResult(w, norm, 0, False, "the initial guess gives a non-finite residual")
-    for it in range(1, max_iter + 1):
-        if norm <= tol:
-            return NewtonResult(w, norm, it - 1, True, "converged")
-        if not np.all(np.isfinite(dw)):
-            return NewtonResult(w, norm, it, False, "singular Jacobian (a multiplier at +1, or a grazing "
-                                "contact); try another guess or parameter value")
-        lam = 1.0
-        while True:
-            w_try = w + lam * dw
-            r_try, dw_try, n_try = step(w_try)
-            if np.isfinite(n_try) and (n_try < (1 - 1e-4 * lam) * norm or lam <= 1 / 64):
-                break
-            lam /= 2
-        if not np.isfinite(n_try):
-            return NewtonResult(w, norm, it, False, "Newton step gives a non-finite residual; try a better guess")
-        small = lam == 1 and np.abs(dw).max() <= 1e-13 * (1 + np.abs(w).max())
-        w, r, dw, norm = w_try, r_try, dw_try, n_try
-        if small:
-            return NewtonResult(w, norm, it, True, "converged (step below 1e-13)")
-    ok = norm <= tol
-    return NewtonResult(w, norm, max_iter, ok, "converged" if ok else
-                        f"no convergence in {max_iter} Newton iterations (residual {norm:.2e}); try another guess")
-
-
+# -- the entry function ------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class PeriodicOrbit:
     """A periodic orbit with its monodromy and Floquet analysis (result of :func:`find_orbit`).
@@ -660,6 +765,9 @@ def _guesses(model, overrides, p, u, multiple, guess, transient):
     return out
 
 
+_REFITS = 6  # refits of a discretisation to its own solution before giving up (2-3 usually settle it)
+
+
 def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=None, tol=1e-12,
                max_iter=40, transient=200, throw=True):
     r"""Find a periodic orbit of period ``multiple`` x T and its Floquet multipliers.
@@ -683,7 +791,8 @@ def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=
     u : sequence, optional
         Constant inputs (default zero).
     tol, max_iter : float, int
-        Newton's residual tolerance and iteration limit.
+        Newton's residual tolerance and iteration limit (the :class:`gearctl.newton.NewtonOptions`
+        built from them checks them).
     throw : bool
         Raise :class:`NumericalError` when Newton fails (default); otherwise return
         the last iterate with ``success=False``.
@@ -705,17 +814,19 @@ def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=
     uv = np.zeros(len(model.inputs)) if u is None else np.asarray(u, float).ravel()
     if uv.size != len(model.inputs):
         raise InputError(f"u: expected {len(model.inputs)} input values")
+    options = NewtonOptions(tol=tol, max_iter=max_iter)
     iterations, result, disc = 0, None, None
     for trajectory in _guesses(model, overrides, p, uv, multiple, guess, transient):
-        for _ in range(4):  # rebuild the mesh while the orbit's switching structure changes
-            disc, w0 = method.discretise(model, multiple, trajectory, p, uv)
-            result = newton(disc, w0, p, uv, tol, max_iter)
+        disc, w0 = method.discretise(model, multiple, trajectory, p, uv)
+        for refits in range(_REFITS + 1):  # refit while the orbit's switchings or the mesh's balance change
+            result = newton(AtParameters(disc, p, uv), w0, options)
             iterations += result.iterations
             problem = disc.check(result.w, p, uv) if result.success else None
-            if problem is None:
+            if problem is not None:
+                result = NewtonResult(result.w, result.residual, result.iterations, False, problem)
+            if problem is None or refits == _REFITS:
                 break
-            trajectory = Trajectory(*disc.orbit(result.w, p, uv))
-            result = NewtonResult(result.w, result.residual, result.iterations, False, problem)
+            disc, w0 = disc.refit(result.w, p, uv)
         if result.success:
             break
     if not result.success and throw:

@@ -24,6 +24,7 @@ from gearctl.cli import main
 from gearctl.continuation import (Branch, ContinuationOptions, cascade, continuation, feigenbaum_ratios,
                                   load_branch, save_branch, two_parameter)
 from gearctl.model import Model, Parameter, State
+from gearctl.newton import NewtonOptions
 from gearctl.orbits import Collocation, Shooting, find_orbit
 
 FAST = Shooting(steps_per_period=64)
@@ -52,6 +53,13 @@ def test_options_are_checked():
         ContinuationOptions(detect=("LP", "BP"))
     with pytest.raises(InputError, match="max_points"):
         ContinuationOptions(max_points=1)
+    with pytest.raises(InputError, match="ContinuationOptions newton: expected a NewtonOptions"):
+        ContinuationOptions(newton=1e-10)
+    for field, bad in (("tol", 0.0), ("tol", math.nan), ("max_iter", 0), ("max_iter", 2.5), ("min_damping", 0.0),
+                       ("min_damping", 2.0)):
+        with pytest.raises(InputError, match=f"NewtonOptions {field}:"):
+            NewtonOptions(**{field: bad})
+    assert ContinuationOptions(newton=NewtonOptions(tol=1e-9)).newton.max_iter == 40
     assert ContinuationOptions(detect="PD").detect == ("PD",)
 
 
@@ -159,6 +167,31 @@ def test_collocation_and_shooting_agree_on_the_smooth_model(wang):
         pds.append([s.value for s in b.special_points])
     assert len(pds[0]) == len(pds[1]) == 1
     assert abs(pds[0][0] - pds[1][0]) < 1e-9  # measured 5e-12
+
+
+KINKS = {"eps": 0.2, "Fm": 0.1, "Fah": 0.1, "zeta": 0.05}  # a branch with grazing contacts and t = 0 crossings
+
+
+def _special(branch):
+    return [(s.type, s.value) for s in branch.special_points]
+
+
+@pytest.mark.parametrize("smooth, intervals", [(False, Collocation().intervals), (True, 60)], ids=["exact", "tanh200"])
+def test_collocation_through_the_kinks_finds_shootings_special_points(wang, smooth, intervals):
+    """Omega from 2.5 to 0.5 on the dead zone: along the way contacts shrink to a grazing and vanish,
+    switching instants pass t = 0 and (smoothed) the steep region needs an adapted mesh. Collocation
+    must find shooting's two PD and two LP points and nothing else, and reach the bound (before
+    the refits it reported spurious NS/PD/LP points near the grazing at Omega = 0.7686 and stopped,
+    or, smoothed, 2 to 10 spurious folds)."""
+    model = wang.with_backlash("smooth", 200.0) if smooth else wang
+    ref, coll = (continuation(model, "Omega", (2.5, 0.5), KINKS, method=m)
+                 for m in (Shooting(), Collocation(intervals=intervals)))
+    for b in (ref, coll):
+        assert b.end_reason == "bound reached" and b.points[-1].value == pytest.approx(0.5, abs=1e-12)
+        assert [t for t, _ in _special(b)] == ["PD", "PD", "LP", "LP"]
+        assert all(s.located for s in b.special_points)
+    for (_, v_ref), (_, v) in zip(_special(ref), _special(coll)):
+        assert abs(v - v_ref) < 1e-6  # measured: exact 8e-9, smoothed 6e-8 (RK4's error; at 1024 steps 3e-9)
 
 
 def test_feigenbaum_ratio_of_the_logistic_map():
