@@ -1,11 +1,13 @@
 """gearctl's default sweep and shooting against the stored event-aware DOP853 reference of wang2017.
 
-The references (``tests/reference/*.npz``, rebuilt by the ``make_*.py`` scripts there) are
-accurate to ~1e-11 (samples) and ~1e-12 (orbits, monodromies) by their own tolerance checks.
+The references (``tests/reference/*.npz``, rebuilt by the ``make_*.py`` scripts there) agree
+with themselves at ten times tighter tolerances to ~1e-12 (samples: median 1.2e-12, largest
+2.5e-9 at Omega = 1.93, a slowly settling P1 next to the flip at 1.92; orbits: 2e-13 in x(0),
+8e-13 in the monodromy).
 These tests ask for 1e-7 on every stroboscopic sample of every periodic value of the
 201-value Omega sweep and 1e-8 on the orbits' state and multipliers: tighter than the
-engine's 64-step RK4 reaches today (~1e-6 at low Omega), so they are meant to fail until the
-engine does.
+engine's 64-step RK4 reaches today (~1e-6 at low Omega; shooting multipliers ~1e-7), so they are
+meant to fail until the engine does.
 """
 
 import sys
@@ -51,6 +53,10 @@ def test_sweep_samples_match_reference_on_every_periodic_value(default_sweep, re
 
 
 def test_sweep_periods_match_reference(default_sweep, reference_sweep):
+    # Closest calls of the reference's detection (a gap |x_{k+n} - x_k| against 1e-6 max(1, |x|)):
+    # Omega = 1.55 (4.6e-8 from the threshold), 1.93 (2.8e-7), 1.66 (3.5e-7), all next to a
+    # bifurcation where the transient settles slowly; samples within 1e-8 cannot flip any of them.
+    # At 1.73 the transient is chaotic: 64-step RK4 ends on a chaotic attractor instead of the P8.
     ref = reference_sweep
     wrong = [(q.value, q.period, int(n)) for q, n in zip(default_sweep.points, ref["period"])
              if n > 0 and q.period != n]

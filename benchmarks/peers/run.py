@@ -14,8 +14,9 @@ In one process, on wang2017 (Omega = linspace(0.5, 2.5, 201), from rest, 300 + 1
    as a subprocess against the event-aware SciPy DOP853 loop at rtol 1e-10 on every 20th value,
    per value.
 
-Every time is the median of ``--repeat`` runs (default 3) with the range; Numba's first call
-(JIT compile, or loading its on-disk cache) is excluded and printed separately.
+Every time is the median of ``--repeat`` runs (default 3) with the range, the implementations
+interleaved; Numba's first calls (loading its on-disk cache) are excluded, and its JIT compile
+time from a cold cache (a subprocess) is printed separately.
 Run: ``PYTHONPATH=. python benchmarks/peers/run.py [--repeat 3] [--quick]``.
 """
 
@@ -23,7 +24,9 @@ import argparse
 import os
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -34,6 +37,18 @@ from gearctl.orbits import Shooting, find_orbit
 from gearctl.sweep import sweep
 
 ROOT = reference.REFERENCE_DIR.parents[1]
+HERE = Path(__file__).resolve().parent
+
+
+def numba_compile_time():
+    """Seconds to JIT-compile every kernel from a cold cache: a subprocess with an empty ``NUMBA_CACHE_DIR``."""
+    code = ("import time, numba_kernels as nk; t = time.perf_counter(); nk.sweep([1.0], transient=1, periods=2); "
+            "nk.sweep([1.0], transient=1, periods=2, parallel=True); nk.shoot(1.0, transient=1); "
+            "print(time.perf_counter() - t)")
+    with tempfile.TemporaryDirectory() as cache:
+        out = subprocess.run([sys.executable, "-c", code], cwd=HERE, env=dict(os.environ, NUMBA_CACHE_DIR=cache),
+                             check=True, capture_output=True, text=True)
+    return float(out.stdout)
 
 
 def timed(runs, repeat):
@@ -73,7 +88,8 @@ def sweeps(model, ref, repeat):
     t0 = time.perf_counter()
     nk.sweep([1.0], transient=1, periods=2)
     nk.sweep([1.0, 1.1], transient=1, periods=2, parallel=True)
-    print(f"numba first calls (JIT compile, or cache load; both variants): {time.perf_counter() - t0:.2f} s")
+    print(f"numba first calls in this process (load from numba's cache): {time.perf_counter() - t0:.2f} s; JIT "
+          f"compile of every kernel from a cold cache: {numba_compile_time():.1f} s")
 
     def gearctl_run(workers):
         res = sweep(model, "Omega", values, start="fresh", workers=workers, **kw)
