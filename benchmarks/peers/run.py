@@ -36,8 +36,8 @@ from gearctl.modelfile import load_model
 from gearctl.orbits import Shooting, find_orbit
 from gearctl.sweep import sweep
 
-ROOT = reference.REFERENCE_DIR.parents[1]
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
 
 
 def numba_compile_time():

@@ -106,7 +106,11 @@ def simulate_samples(Omega, transient=300, periods=100, x0=(0.0, 0.0), params=No
 
 
 def detect_period(samples, max_period=32, tol=1e-6):
-    r"""Smallest :math:`n \le` ``max_period`` with :math:`\max_k \|x_{k+n} - x_k\|_\infty \le tol \max(1, \max|x|)`, else None."""
+    r"""The period of samples ``(states, M)`` in excitation periods, by gearctl's rule.
+
+    The smallest :math:`n \le` ``max_period`` with
+    :math:`\max_k \|x_{k+n} - x_k\|_\infty \le` ``tol`` :math:`\cdot \max(1, \max|x|)`; None if there is none.
+    """
     scale = tol * max(1.0, np.abs(samples).max())
     for n in range(1, max_period + 1):
         if np.abs(samples[:, n:] - samples[:, :-n]).max() <= scale:
