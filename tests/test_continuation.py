@@ -185,7 +185,7 @@ def test_collocation_through_the_kinks_finds_shootings_special_points(wang, smoo
     or, smoothed, 2 to 10 spurious folds)."""
     model = wang.with_backlash("smooth", 200.0) if smooth else wang
     ref, coll = (continuation(model, "Omega", (2.5, 0.5), KINKS, method=m)
-                 for m in (Shooting(), Collocation(intervals=intervals)))
+                 for m in (Shooting(steps_per_period=512 if smooth else 256), Collocation(intervals=intervals)))
     for b in (ref, coll):
         assert b.end_reason == "bound reached" and b.points[-1].value == pytest.approx(0.5, abs=1e-12)
         assert [t for t, _ in _special(b)] == ["PD", "PD", "LP", "LP"]

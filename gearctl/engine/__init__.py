@@ -372,8 +372,7 @@ class Segments:
         rhs = self.model.functions.rhs
         for j in range(m):
             dh = np.array(self._dT(P[:, j])).ravel() / N
-            T = self.model.excitation_period(P[:, j])
-            h = T / N
+            h = float(np.array(self.model.functions.period(P[:, j])).ravel()[0]) / N  # unchecked: trial points may be odd
             f_s = np.array(rhs(ks[j] * h, X[:, j], P[:, j], U[:, j])).ravel()
             f_e = np.array(rhs((ks[j] + self.length) * h, r.x[j], P[:, j], U[:, j])).ravel()
             Gp[j] += np.outer(f_e, (ks[j] + self.length) * dh) - S[j, :, :n] @ np.outer(f_s, ks[j] * dh)
