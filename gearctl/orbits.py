@@ -738,8 +738,8 @@ class PeriodicOrbit:
                 "elapsed_s": self.elapsed_s}
 
 
-def _guesses(model, overrides, p, u, multiple, guess, transient):
-    """Candidate guess trajectories on [0, nT], best first."""
+def _guesses(model, overrides, p, u, multiple, guess, transient, steps):
+    """Candidate guess trajectories on [0, nT], best first (simulated with ``steps`` per period)."""
     Tn = multiple * model.excitation_period(p)
     if isinstance(guess, PeriodicOrbit):
         reps = multiple // guess.multiple if multiple % guess.multiple == 0 else 1
@@ -751,16 +751,19 @@ def _guesses(model, overrides, p, u, multiple, guess, transient):
         return [guess]
     if guess is not None:
         x0 = model.state_vector(guess)
-        sim = simulate(model, overrides, x0=x0, transient=0, periods=multiple, u=u)
+        sim = simulate(model, overrides, x0=x0, transient=0, periods=multiple, u=u, steps_per_period=steps,
+                       samples_per_period=math.gcd(steps, 64))
         return [Trajectory(sim.t, sim.x)]
-    sim = simulate(model, overrides, transient=transient, periods=max(40, 4 * multiple), u=u)
+    sim = simulate(model, overrides, transient=transient, periods=max(40, 4 * multiple), u=u, steps_per_period=steps,
+                       samples_per_period=math.gcd(steps, 64))
     S = np.hstack([sim.x[:, :1], sim.poincare])
     gaps = np.abs(S[:, multiple:] - S[:, :-multiple]).max(axis=0)
     k = int(np.argmin(gaps))
     spp = sim.options["samples_per_period"]
     out = [Trajectory(sim.t[: multiple * spp + 1] - sim.t[0], sim.x[:, k * spp: (k + multiple) * spp + 1])]
     if gaps[k] > 1e-6:  # not a stable orbit: also try from the mean of the attractor's samples
-        mean = simulate(model, overrides, x0=S.mean(axis=1), transient=0, periods=multiple, u=u)
+        mean = simulate(model, overrides, x0=S.mean(axis=1), transient=0, periods=multiple, u=u,
+                        steps_per_period=steps, samples_per_period=math.gcd(steps, 64))
         out.append(Trajectory(mean.t, mean.x))
     return out
 
@@ -816,7 +819,8 @@ def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=
         raise InputError(f"u: expected {len(model.inputs)} input values")
     options = NewtonOptions(tol=tol, max_iter=max_iter)
     iterations, result, disc = 0, None, None
-    for trajectory in _guesses(model, overrides, p, uv, multiple, guess, transient):
+    steps = method.steps_per_period if isinstance(method, Shooting) else 256
+    for trajectory in _guesses(model, overrides, p, uv, multiple, guess, transient, steps):
         disc, w0 = method.discretise(model, multiple, trajectory, p, uv)
         for refits in range(_REFITS + 1):  # refit while the orbit's switchings or the mesh's balance change
             result = newton(AtParameters(disc, p, uv), w0, options)

@@ -42,16 +42,18 @@ threads (the C call releases the GIL). Without a C compiler the same algorithm r
 """
 
 import ctypes
+import math
 import re
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from gearctl.codegen import generated_source, shared_library
+from gearctl.codegen import buffered, generated_source, shared_library
 from gearctl.errors import InputError
 
 TANGENTS = (None, "x", "xpu")
@@ -163,9 +165,6 @@ def _steps(field, switches, n, n_e, n_p, n_u, n_g, lanes, tangent):
 
 _KERNEL = (Path(__file__).with_name("kernel.c")).read_text()
 _FLAGS = ("-fvisibility=hidden", "-fno-semantic-interposition")
-_D = ctypes.POINTER(ctypes.c_double)
-_L = ctypes.POINTER(ctypes.c_long)
-_I = ctypes.POINTER(ctypes.c_int)
 
 
 class Engine:
@@ -178,11 +177,10 @@ class Engine:
         if compile:
             lib = shared_library(self.source(), "gearctl_engine", _FLAGS)
             if lib is not None:
-                run = ctypes.CDLL(str(lib)).gc_run
+                run = ctypes.CDLL(str(lib)).gc_run_packed
                 run.restype = ctypes.c_int
-                run.argtypes = [ctypes.c_long, ctypes.c_long, _L, ctypes.c_long, _D, _D, ctypes.c_long,
-                                _D, _D, ctypes.c_long, ctypes.c_int, ctypes.c_int, _D, ctypes.c_long, _D, _D, _L, _I,
-                                ctypes.c_long]
+                L_, I_ = ctypes.c_long, ctypes.c_int
+                run.argtypes = [L_, L_, L_, L_, L_, L_, L_, I_, I_, L_, L_, ctypes.c_void_p]
                 self._run = run
         if self._run is None:
             from gearctl.engine.fallback import Fallback
@@ -245,58 +243,68 @@ class Engine:
         if tangent not in TANGENTS:
             raise InputError(f"tangent: expected one of None, 'x', 'xpu', got {tangent!r}")
         N, count, every = int(steps_per_period), int(count), int(every)
-        X = np.array(np.atleast_2d(x0), dtype=float, order="C")
-        lanes = X.shape[0]
-        K0 = np.ascontiguousarray(np.broadcast_to(np.asarray(k0, dtype=np.int_), (lanes,)))
-        P = np.ascontiguousarray(p, dtype=float)
-        if P.ndim == 1:
-            P = np.broadcast_to(P, (lanes, self.n_p)).copy()
-        p_periods = P.shape[1] if P.ndim == 3 else 0
-        periods = int(((K0 + count - 1) // N - K0 // N).max()) + 1
+        x0 = np.asarray(x0, dtype=float)
+        lanes = 1 if x0.ndim == 1 else x0.shape[0]
+        p = np.asarray(p, dtype=float)
+        p_periods = p.shape[1] if p.ndim == 3 else 0
+        k0 = np.asarray(k0)
+        periods = int(((k0 + count - 1) // N - k0 // N).max()) + 1
         if p_periods and p_periods < periods:
             raise InputError(f"p: {p_periods} parameter vectors per lane for {periods} periods")
-        U = np.zeros((lanes, self.n_u)) if u is None else np.ascontiguousarray(
-            np.broadcast_to(np.asarray(u, float).reshape(-1, self.n_u) if self.n_u else np.zeros((lanes, 0)),
-                            (lanes, self.n_u)))
-        nc = {None: 0, "x": self.n, "xpu": self.n + self.n_p + self.n_u}[tangent]
-        if nc:
-            S = np.zeros((lanes, self.n, nc)) if S0 is None else np.array(S0, dtype=float)
-            if S0 is None:
-                S[:, :, :self.n] = np.eye(self.n)
-            S = np.ascontiguousarray(S.transpose(0, 2, 1))  # column-major per lane
-        else:
-            S = np.zeros((lanes, 0))
-        logs = np.zeros((lanes, self.n))
+        n, nc = self.n, {None: 0, "x": self.n, "xpu": self.n + self.n_p + self.n_u}[tangent]
         n_samples = count // every if every > 0 else 0
-        samples = np.full((lanes, n_samples, self.n), np.nan)
-        quad = np.zeros((lanes, periods))
-        events = np.zeros(lanes, dtype=np.int_)
-        status = np.zeros(lanes, dtype=np.intc)
-        args = (N, K0, count, X, P, p_periods, U, S, nc, int(tangent == "xpu"), int(bool(lyapunov)), logs, every,
-                samples, quad, events, status)
-        if self._run is None:
-            self._fallback.run(lanes, *args)
-        else:
-            chunks = np.array_split(np.arange(lanes), max(1, min(int(workers), lanes)))
-            if len(chunks) == 1:
-                self._call(0, lanes, *args)
+        # one workspace, the arrays in kernel.c's order: K0, X, P, U, S, logs, samples, quad, events, status
+        shapes = [(lanes,), (lanes, n), (lanes, p_periods, self.n_p) if p_periods else (lanes, self.n_p),
+                  (lanes, self.n_u), (lanes, nc, n), (lanes, n), (lanes, n_samples, n), (lanes, periods), (lanes,),
+                  (lanes,)]
+        ends = np.cumsum([math.prod(s) for s in shapes])
+        work = np.zeros(int(ends[-1]))
+        K0, X, P, U, S, logs, samples, quad, events, status = (
+            work[b - math.prod(s):b].reshape(s) for s, b in zip(shapes, ends))
+        K0[:], X[:], P[:] = k0, x0, p
+        if u is not None:
+            U[:] = np.asarray(u, float).reshape(-1, self.n_u) if self.n_u else 0.0
+        if nc:
+            if S0 is None:
+                S[:, :n, :] = np.eye(n)  # column-major per lane: S[l, c] is column c
             else:
-                with ThreadPoolExecutor(len(chunks)) as pool:
-                    list(pool.map(lambda c: self._call(c[0], c[-1] + 1, *args), chunks))
-        tan = S.reshape(lanes, nc, self.n).transpose(0, 2, 1) if nc else None
-        return Run(x=X, tangent=tan, samples=samples, quad=quad, logs=logs, events=events, status=status)
+                S[:] = np.asarray(S0, float).transpose(0, 2, 1)
+        samples[:] = np.nan
+        sens, lyap = int(tangent == "xpu"), int(bool(lyapunov))
+        if self._run is None:
+            self._fallback.run(lanes, N, K0, count, X, P, p_periods, U, S, nc, sens, lyap, logs, every, samples, quad,
+                               events, status)
+        else:
+            address = work.ctypes.data
+            call = self._run
 
-    def _call(self, a, b, N, K0, count, X, P, p_periods, U, S, nc, sens, lyap, logs, every, samples, quad, events,
-              status):
-        def ptr(arr, cast=_D):
-            return arr[a:b].ctypes.data_as(cast) if arr.size else ctypes.cast(0, cast)
+            def lanes_between(a, b):
+                call(lanes, a, b, N, count, p_periods, nc, sens, lyap, every, periods, address)
 
-        self._run(b - a, N, ptr(K0, _L), count, ptr(X), ptr(P), p_periods, ptr(U), ptr(S), nc, sens, lyap, ptr(logs), every,
-                  ptr(samples), ptr(quad), ptr(events, _L), ptr(status, _I), quad.shape[1])
+            if workers <= 1 or lanes == 1:
+                lanes_between(0, lanes)
+            else:
+                edges = np.linspace(0, lanes, min(int(workers), lanes) + 1).astype(int)
+                with ThreadPoolExecutor(len(edges) - 1) as pool:
+                    list(pool.map(lanes_between, edges[:-1], edges[1:]))
+        return Run(x=X, tangent=S.transpose(0, 2, 1) if nc else None, samples=samples, quad=quad, logs=logs,
+                   events=events.astype(int), status=status.astype(int))
 
 
 _ENGINES = {}
 _LOCK = threading.Lock()
+
+
+@lru_cache(maxsize=64)
+def _mapped(model, name, count):
+    return getattr(model.functions, name).map(count)
+
+
+def along(model, name, t, *args):
+    """The model Function ``name`` (``output``, ``switches``, ...) at the times ``t`` (1-D) and the columns of
+    ``args`` (states, parameters, ...), in one buffered call of its map."""
+    t = np.asarray(t, float).ravel()
+    return buffered(_mapped(model, name, t.size))(t, *args)
 
 
 def engine(model):
@@ -369,12 +377,12 @@ class Segments:
         P, U = (_columns(v, k, m).T for v, k in ((p, n_p), (u, self.engine.n_u)))
         ks = np.broadcast_to(np.asarray(k0) % N, (m,)).astype(float)
         Gp = S[:, :, n:n + n_p].copy()
-        rhs = self.model.functions.rhs
+        rhs, dT, period = (buffered(f) for f in (self.model.functions.rhs, self._dT, self.model.functions.period))
         for j in range(m):
-            dh = np.array(self._dT(P[:, j])).ravel() / N
-            h = float(np.array(self.model.functions.period(P[:, j])).ravel()[0]) / N  # unchecked: trial points may be odd
-            f_s = np.array(rhs(ks[j] * h, X[:, j], P[:, j], U[:, j])).ravel()
-            f_e = np.array(rhs((ks[j] + self.length) * h, r.x[j], P[:, j], U[:, j])).ravel()
+            dh = dT(P[:, j])[0].ravel() / N
+            h = float(period(P[:, j])[0].ravel()[0]) / N  # unchecked: trial points may be odd
+            f_s = rhs(ks[j] * h, X[:, j], P[:, j], U[:, j])[0].ravel()
+            f_e = rhs((ks[j] + self.length) * h, r.x[j], P[:, j], U[:, j])[0].ravel()
             Gp[j] += np.outer(f_e, (ks[j] + self.length) * dh) - S[j, :, :n] @ np.outer(f_s, ks[j] * dh)
         return (r.x.T, self._side_by_side(S[:, :, :n]), self._side_by_side(Gp), self._side_by_side(S[:, :, n + n_p:]))
 

@@ -412,10 +412,9 @@ INLINE void run_group(run_t *R, int G, long N, long count, const double *P, long
  * column-major; nc = 0: no tangent), logs (NX). Out: samples (every `every` steps: NX each), quad (per period
  * touched: the integral of y^2), events, status (0 ok, 1 blow-up, 2 too many events in one step). sens: the
  * tangent's columns after the first NX are d/d(p, u). lyap: renormalise S at each period end. */
-__attribute__((visibility("default")))
-int gc_run(long lanes, long N, const long *K0, long count, double *X, const double *P, long p_periods, const double *U,
-           double *S, long nc, int sens, int lyap, double *logs, long every, double *samples, double *quad,
-           long *events, int *status, long periods) {
+static int gc_run(long lanes, long N, const double *K0, long count, double *X, const double *P, long p_periods,
+                  const double *U, double *S, long nc, int sens, int lyap, double *logs, long every, double *samples,
+                  double *quad, double *events, double *status, long periods) {
   const long n_samples = every > 0 ? count / every : 0;
   double *tables = (double *)malloc(sizeof(double) * GROUP * 3 * (size_t)N * (NE > 0 ? NE : 1));
   if (!tables) return -1;
@@ -432,7 +431,7 @@ int gc_run(long lanes, long N, const long *K0, long count, double *X, const doub
       r->S = nc ? S + NX * nc * l : 0;
       r->logs = logs + NX * l;
       r->table = tables + g * 3 * N * (NE > 0 ? NE : 1);
-      r->i = K0[l] % N;
+      r->i = (long)K0[l] % N;
       r->j = 0;
       r->j_prev = -1;
       r->until_sample = every;
@@ -448,10 +447,26 @@ int gc_run(long lanes, long N, const long *K0, long count, double *X, const doub
     else
       run_group(R, G, N, count, P, p_periods, NC_MAX, 1, lyap, every, samples, quad, periods, n_samples);
     for (int g = 0; g < G; g++) {
-      events[base + g] = R[g].ev;
-      status[base + g] = R[g].stat;
+      events[base + g] = (double)R[g].ev;
+      status[base + g] = (double)R[g].stat;
     }
   }
   free(tables);
   return 0;
+}
+
+/* gc_run on lanes [a, b) of a packed workspace, the arrays one after another (lanes first in each):
+ * K0 (lanes), X (lanes x NX), P (lanes x max(1, p_periods) x NP), U (lanes x NU), S (lanes x NX x nc),
+ * logs (lanes x NX), samples (lanes x count/every x NX), quad (lanes x periods), events, status (lanes).
+ * One address crosses from Python, and threads take disjoint lane ranges of the same workspace. */
+__attribute__((visibility("default")))
+int gc_run_packed(long lanes, long a, long b, long N, long count, long p_periods, long nc, int sens, int lyap,
+                  long every, long periods, double *work) {
+  const long pp = p_periods > 0 ? p_periods : 1, ns = every > 0 ? count / every : 0;
+  double *K0 = work, *X = K0 + lanes, *P = X + lanes * NX, *U = P + lanes * pp * NP, *S = U + lanes * NU;
+  double *logs = S + lanes * NX * nc, *samples = logs + lanes * NX, *quad = samples + lanes * ns * NX;
+  double *events = quad + lanes * periods, *status = events + lanes;
+  return gc_run(b - a, N, K0 + a, count, X + a * NX, P + a * pp * NP, p_periods, U + a * NU, S + a * NX * nc, nc,
+                sens, lyap, logs + a * NX, every, samples + a * ns * NX, quad + a * periods, events + a, status + a,
+                periods);
 }
