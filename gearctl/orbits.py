@@ -70,7 +70,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 from gearctl.codegen import buffered
-from gearctl.engine import Segments
+from gearctl.engine import Segments, engine
 from gearctl.errors import InputError, NumericalError
 from gearctl.floquet import floquet
 from gearctl.newton import AtParameters, NewtonOptions, NewtonResult, newton
@@ -738,8 +738,20 @@ class PeriodicOrbit:
                 "elapsed_s": self.elapsed_s}
 
 
-def _guesses(model, overrides, p, u, multiple, guess, transient, steps):
-    """Candidate guess trajectories on [0, nT], best first (simulated with ``steps`` per period)."""
+def _path(model, p, u, x0, transient, periods, steps):
+    """``(t, X)``: the engine's trajectory over ``periods`` periods after ``transient`` ones from ``x0``, sampled
+    ``gcd(steps, 64)`` times per period, time from the start of the kept periods."""
+    eng, spp = engine(model), math.gcd(steps, 64)
+    x = np.asarray(x0, float)
+    if transient:
+        x = eng.run(x, p, u, steps_per_period=steps, count=transient * steps).x[0]
+    run = eng.run(x, p, u, steps_per_period=steps, count=periods * steps, k0=transient * steps, every=steps // spp)
+    X = np.hstack([x[:, None], run.samples[0].T])
+    return model.excitation_period(p) * np.arange(X.shape[1]) / spp, X
+
+
+def _guesses(model, p, u, multiple, guess, transient, steps):
+    """Candidate guess trajectories on [0, nT], best first (integrated with ``steps`` per period)."""
     Tn = multiple * model.excitation_period(p)
     if isinstance(guess, PeriodicOrbit):
         reps = multiple // guess.multiple if multiple % guess.multiple == 0 else 1
@@ -750,21 +762,17 @@ def _guesses(model, overrides, p, u, multiple, guess, transient, steps):
     if isinstance(guess, Trajectory):
         return [guess]
     if guess is not None:
-        x0 = model.state_vector(guess)
-        sim = simulate(model, overrides, x0=x0, transient=0, periods=multiple, u=u, steps_per_period=steps,
-                       samples_per_period=math.gcd(steps, 64))
-        return [Trajectory(sim.t, sim.x)]
-    sim = simulate(model, overrides, transient=transient, periods=max(40, 4 * multiple), u=u, steps_per_period=steps,
-                       samples_per_period=math.gcd(steps, 64))
-    S = np.hstack([sim.x[:, :1], sim.poincare])
+        return [Trajectory(*_path(model, p, u, model.state_vector(guess), 0, multiple, steps))]
+    t, X = _path(model, p, u, np.zeros(len(model.states)), transient, max(40, 4 * multiple), steps)
+    if not np.all(np.isfinite(X)):
+        raise NumericalError(f"numerical blow-up in the guess simulation of model {model.name}; check the parameters")
+    spp = math.gcd(steps, 64)
+    S = X[:, ::spp]
     gaps = np.abs(S[:, multiple:] - S[:, :-multiple]).max(axis=0)
     k = int(np.argmin(gaps))
-    spp = sim.options["samples_per_period"]
-    out = [Trajectory(sim.t[: multiple * spp + 1] - sim.t[0], sim.x[:, k * spp: (k + multiple) * spp + 1])]
+    out = [Trajectory(t[: multiple * spp + 1], X[:, k * spp: (k + multiple) * spp + 1])]
     if gaps[k] > 1e-6:  # not a stable orbit: also try from the mean of the attractor's samples
-        mean = simulate(model, overrides, x0=S.mean(axis=1), transient=0, periods=multiple, u=u,
-                        steps_per_period=steps, samples_per_period=math.gcd(steps, 64))
-        out.append(Trajectory(mean.t, mean.x))
+        out.append(Trajectory(*_path(model, p, u, S.mean(axis=1), 0, multiple, steps)))
     return out
 
 
@@ -820,7 +828,7 @@ def find_orbit(model, overrides=None, *, method=None, multiple=1, guess=None, u=
     options = NewtonOptions(tol=tol, max_iter=max_iter)
     iterations, result, disc = 0, None, None
     steps = method.steps_per_period if isinstance(method, Shooting) else 256
-    for trajectory in _guesses(model, overrides, p, uv, multiple, guess, transient, steps):
+    for trajectory in _guesses(model, p, uv, multiple, guess, transient, steps):
         disc, w0 = method.discretise(model, multiple, trajectory, p, uv)
         for refits in range(_REFITS + 1):  # refit while the orbit's switchings or the mesh's balance change
             result = newton(AtParameters(disc, p, uv), w0, options)

@@ -5,7 +5,7 @@ teeth separate or touch. This study measures, on wang2017 at periodic regimes
 with contact loss, the error of the stroboscopic samples after 5 + 2 periods
 against a cvodes run at rtol 1e-13, for
 - plain RK4 (steps across the kinks),
-- gearctl's step-aligned RK4 (each step split at the predicted switching instant),
+- gearctl's engine (RK4 with each step split exactly at the contact/separation instants),
 - cvodes at several tolerances,
 and writes the table and a log-log figure.
 """
@@ -79,7 +79,7 @@ def main():
     for i, (Om, c) in enumerate(curves.items()):
         c = np.array(c)
         ax.loglog(c[:, 0], c[:, 1], "--o", color=f"C{i}", label=f"plain RK4, Omega={Om}")
-        ax.loglog(c[:, 0], c[:, 2], "-s", color=f"C{i}", label=f"aligned RK4, Omega={Om}")
+        ax.loglog(c[:, 0], c[:, 2], "-s", color=f"C{i}", label=f"event-split RK4, Omega={Om}")
     n = np.array(steps, float)
     ax.loglog(n, 1e-1 * (n / n[0]) ** -3.0, "k:", lw=1, label="slope -3")
     ax.loglog(n, 1e-3 * (n / n[0]) ** -4.0, "k-.", lw=1, label="slope -4")
@@ -94,16 +94,17 @@ def main():
 Error of the stroboscopic samples after 5 + 2 excitation periods from the zero state,
 against cvodes at rtol 1e-13, at periodic regimes where the teeth separate (the DTE
 crosses the dead zone twice per period). "Plain" is RK4 with equal steps across the kinks;
-"aligned" is gearctl's default: each step is split in two at the switching instant
-predicted from the second-order Taylor polynomial of the switching function.
+"event-split" is gearctl's engine: a step over which a switching function changes sign is
+split at the instant where it vanishes, located to 1e-12 of the step on the step's own RK4 map,
+and integrated in the old mode up to it and in the new one after it; other steps are plain
+RK4 steps and cost the same.
 
-{markdown_table(["Omega", "steps/period", "plain RK4", "aligned RK4 (gearctl)"], rows)}
+{markdown_table(["Omega", "steps/period", "plain RK4", "event-split RK4 (gearctl)"], rows)}
 
 Plain RK4 loses its order at the kinks (the solution is only C^2 there): its error falls
 erratically, roughly like h^2 to h^3, depending on where the kinks fall inside the steps.
-The aligned steps keep fourth order or better. An aligned step costs two RK4 sub-steps, so
-at equal cost compare aligned n with plain 2n: at 256 aligned steps per period (the default)
-the error is 1e-9 to 4e-11, three to five orders below plain RK4 at 512.
+The event-split steps keep RK4's fourth order through the kinks (the error falls by 16 per
+halving of the step), at the cost of plain RK4 plus one located event per contact.
 
 cvodes (Omega = 1.2) at several tolerances:
 
