@@ -54,7 +54,7 @@ def main():
         run(model.with_backlash("smooth", 200.0), Collocation(intervals=60, degree=4, split_at_switches=False),
             "collocation 60x4, smooth 200")
     for steps in (64, 256):
-        cmd = ["gearctl", "continue", "wang2017", "--param", "Omega", "--values", "2.5:0.5", "--steps", str(steps),
+        cmd = [sys.executable, "-m", "gearctl", "continue", "wang2017", "--param", "Omega", "--values", "2.5:0.5", "--steps", str(steps),
                "--json"]
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)

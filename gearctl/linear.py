@@ -174,10 +174,12 @@ def _sampler(model, count):
 def fourier_form(model, P, x_ref, samples=SAMPLES, forcing=True):
     r"""Fourier coefficients of :math:`A(t)` and :math:`f(t)` for each parameter vector (rows of ``P``).
 
-    :math:`A(t_k)` = ``jac_x`` and :math:`f(t_k)` = ``rhs`` :math:`- A x_{ref}` at
-    :math:`t_k = kT/K`, :math:`K` = ``samples``, then
-    :math:`\hat A_m = \frac1K\sum_k A(t_k)e^{-2\pi i mk/K}` (exact for harmonics below
-    :math:`K/2`).
+    :math:`\hat A_m = \frac1T\int_0^T A(t)e^{-im\Omega t}dt` (and :math:`\hat f_m` of
+    :math:`f = ` ``rhs`` :math:`- A x_{ref}`) for :math:`|m| < K/2`, :math:`K` = ``samples``. A smooth
+    :math:`A` is sampled at :math:`t_k = kT/K` and transformed by FFT (exact for harmonics below
+    :math:`K/2`). A stiffness that jumps in time (:meth:`gearctl.model.Model.jump_times`) is integrated
+    piece by piece between its jumps by Gauss--Legendre quadrature instead, so the coefficients carry
+    no sampling error: an FFT of samples moves a jump between samples to the next sample.
 
     Returns
     -------
@@ -188,17 +190,51 @@ def fourier_form(model, P, x_ref, samples=SAMPLES, forcing=True):
     P = np.atleast_2d(np.asarray(P, float))
     count, n, K = P.shape[0], len(model.states), int(samples)
     T = np.array([model.excitation_period(p) for p in P])
+    if model.symbolic.jump_expr.size2():
+        return _piecewise_fourier(model, P, x_ref, K, T, forcing)
     t = (T[:, None] * np.arange(K)[None, :] / K).ravel()
-    Pm = np.repeat(P, K, axis=0).T
-    X = np.repeat(np.asarray(x_ref, float)[:, None], count * K, axis=1)
-    U = np.zeros((len(model.inputs), count * K))
-    jac, rhs = _sampler(model, count * K)
-    A = np.array(jac(t[None, :], X, Pm, U)).reshape(n, count * K, n).transpose(1, 0, 2).reshape(count, K, n, n)
+    A, f = _fields(model, P, x_ref, t, K, forcing)
     A_hat = np.fft.fft(A, axis=1) / K
+    return T, A_hat, (np.fft.fft(f, axis=1) / K if forcing else None)
+
+
+def _fields(model, P, x_ref, t, per_row, forcing):
+    """A(t) (count, per_row, n, n) and f(t) = rhs - A x_ref (count, per_row, n) at the times ``t`` (row-major)."""
+    count, n = P.shape[0], len(model.states)
+    Pm = np.repeat(P, per_row, axis=0).T
+    X = np.repeat(np.asarray(x_ref, float)[:, None], t.size, axis=1)
+    U = np.zeros((len(model.inputs), t.size))
+    jac, rhs = _sampler(model, t.size)
+    A = np.array(jac(t[None, :], X, Pm, U)).reshape(n, t.size, n).transpose(1, 0, 2).reshape(count, per_row, n, n)
     if not forcing:
-        return T, A_hat, None
-    f = np.array(rhs(t[None, :], X, Pm, U)).T.reshape(count, K, n) - np.einsum("ckij,j->cki", A, x_ref)
-    return T, A_hat, np.fft.fft(f, axis=1) / K
+        return A, None
+    f = np.array(rhs(t[None, :], X, Pm, U)).T.reshape(count, per_row, n) - np.einsum("ckij,j->cki", A, x_ref)
+    return A, f
+
+
+def _piecewise_fourier(model, P, x_ref, K, T, forcing):
+    r"""``fourier_form`` of a field that jumps in time: per smooth piece :math:`[a, b]` between the jumps,
+    :math:`G` = ``K + 16`` Gauss--Legendre nodes (exact for the oscillating kernel of every kept harmonic),
+    :math:`\hat A_m = \frac1T\sum_{pieces}\sum_j w_j A(t_j)e^{-im\Omega t_j}`. Each node lies inside its
+    piece, so the waveform is evaluated on the right side of every jump."""
+    count, n = P.shape[0], len(model.states)
+    z, w = np.polynomial.legendre.leggauss(K + 16)
+    nodes, weights = [], []
+    for p, Tp in zip(P, T):
+        edges = np.r_[0.0, model.jump_times(p), Tp]
+        half = np.diff(edges)[:, None] / 2
+        nodes.append(((edges[:-1, None] + edges[1:, None]) / 2 + half * z[None, :]).ravel())
+        weights.append((half * w[None, :]).ravel())
+    per_row = max(v.size for v in nodes)
+    pad = [(np.r_[v, np.full(per_row - v.size, v[-1])], np.r_[q, np.zeros(per_row - q.size)])
+           for v, q in zip(nodes, weights)]
+    t = np.array([v for v, _ in pad])
+    W = np.array([q for _, q in pad]) / T[:, None]
+    A, f = _fields(model, P, x_ref, t.ravel(), per_row, forcing)
+    m = np.fft.fftfreq(K, 1.0 / K)  # harmonic of each index modulo K: 0, 1, .., K/2 - 1, -K/2, .., -1
+    E = W[:, None, :] * np.exp(-2j * np.pi * m[None, :, None] * t[:, None, :] / T[:, None, None])
+    A_hat = np.einsum("cmk,ckij->cmij", E, A)
+    return T, A_hat, (np.einsum("cmk,cki->cmi", E, f) if forcing else None)
 
 
 def _harmonics(N, nu):

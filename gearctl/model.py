@@ -12,6 +12,8 @@ excitation period :math:`T(p)`. Every algorithm calls the same Functions of
     period (p)          -> T           jac_u (t, x, p, u) -> B = df/du
     switches (t, x, p, u) -> (g, dg/dt, d2g/dt2): the dead zones' switching functions and their
                              rates along the flow
+    jumps (p)           -> J           per jump in time: the phase's rate, its value at t = 0 and
+                                       the jump phase / 2 pi (:meth:`Model.jump_times`)
 """
 
 import math
@@ -348,6 +350,7 @@ class Model:
             switches=F("switches", args, [s.switch_expr, s.switch_rate_expr, s.switch_accel_expr], names,
                        ["g", "gdot", "gddot"]),
             signals=F("signals", [t, x, p], list(s.signal_exprs.values()), ["t", "x", "p"], list(s.signal_exprs)),
+            jumps=F("jumps", [p], [ca.densify(ca.vec(s.jump_expr))], ["p"], ["J"]),
         )
 
     def excitation_period(self, p):
@@ -356,6 +359,23 @@ class Model:
         if not (math.isfinite(T) and T > 0):
             raise InputError(f"model {self.name}: the excitation period is {T!r}; check the frequency parameter")
         return T
+
+    def jump_times(self, p):
+        """The instants in (0, T) where a stiffness of this model jumps in time (waveforms' jump phases), sorted."""
+        s = self.symbolic
+        if not s.jump_expr.size2():
+            return np.zeros(0)
+        T = self.excitation_period(p)
+        J = np.array(buffered(self.functions.jumps)(p)[0]).reshape(3, -1, order="F")
+        out = []
+        for rate, c, phase in J.T:
+            if rate == 0:
+                continue
+            lo, hi = sorted((c, c + rate * T))
+            m = np.arange(math.ceil(lo / (2 * math.pi) - phase), math.floor(hi / (2 * math.pi) - phase) + 1)
+            t = (2 * math.pi * (m + phase) - c) / rate
+            out.extend(t[(t > 0) & (t < T)])
+        return np.unique(out)
 
     def describe(self):
         """A JSON-ready description (as ``gearctl models --json`` lists it)."""
@@ -389,3 +409,4 @@ class _Functions:
     period: ca.Function
     switches: ca.Function
     signals: ca.Function
+    jumps: ca.Function

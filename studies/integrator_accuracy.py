@@ -104,7 +104,9 @@ RK4 steps and cost the same.
 Plain RK4 loses its order at the kinks (the solution is only C^2 there): its error falls
 erratically, roughly like h^2 to h^3, depending on where the kinks fall inside the steps.
 The event-split steps keep RK4's fourth order through the kinks (the error falls by 16 per
-halving of the step), at the cost of plain RK4 plus one located event per contact.
+halving of the step), at the cost of plain RK4 plus one located event per contact. (gearctl 0.1
+split every step in two at a predicted instant; at equal cost, its n steps against these 2n, the
+error here is about three times smaller.)
 
 cvodes (Omega = 1.2) at several tolerances:
 

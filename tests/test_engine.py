@@ -60,3 +60,52 @@ def test_shooting_multipliers_on_the_rectangular_stiffness():
     xT0 = engine(m).run(np.zeros((1, 2)), p, steps_per_period=256, count=256).x[0]
     np.testing.assert_allclose(orbit.state0, np.linalg.solve(np.eye(2) - exact_monodromy(0.05, 1.3), xT0),
                                rtol=0, atol=1e-8)
+
+
+def meissner_kappa(contact_ratio=1.6, ratio=1.8):
+    """The rectangular stiffness scaled by a fluctuation parameter: k = 1 + kappa (k_rect - 1)."""
+    return Model("meissner-kappa", [State("x"), State("v")],
+                 [Parameter("zeta", 0.02), Parameter("kappa", 1.0, min=0), Parameter("F", 0.0),
+                  Parameter("Omega", 1.3, min=0, strict_min=True)],
+                 rhs=lambda s: [s.v, s.F * ca.cos(s.Omega * s.t) - 2 * s.zeta * s.v - (
+                     1 + s.kappa * (waveforms.rectangular_mesh(s.Omega * s.t, contact_ratio, ratio) - 1)) * s.x],
+                 period=lambda s: 2 * ca.pi / s.Omega, output=lambda s: s.x)
+
+
+def test_pgf_borders_of_the_rectangular_stiffness_converge_without_a_sampling_floor():
+    """The jump at (eps - 1) T = 0.6 T falls between FFT samples; the Fourier coefficients come from
+    quadrature between the jumps, so the PGF borders converge to Meissner's exact ones as N grows
+    (a sampled FFT stalls at 1.9e-3)."""
+    from scipy.optimize import brentq
+
+    from gearctl import linear
+
+    m = meissner_kappa()
+    Omega, zeta = 1.9, 0.02
+    d = 0.6
+    T = 2 * np.pi / Omega
+
+    def char(kappa, sign):
+        k_lo = 1 + kappa * (1 / (1 + 0.8 * d) - 1)
+        k_hi = 1 + kappa * (1.8 / (1 + 0.8 * d) - 1)
+        A = lambda k: np.array([[0.0, 1.0], [-k, -2 * zeta]])  # noqa: E731
+        M = expm(A(k_lo) * (1 - d) * T) @ expm(A(k_hi) * d * T)
+        return np.linalg.det(np.eye(2) - sign * M)
+
+    grid = np.linspace(0.05, 3.0, 300)
+    exact = sorted(brentq(char, a, b, args=(s,), xtol=1e-14) for s in (1, -1) for a, b in zip(grid[:-1], grid[1:])
+                   if char(a, s) * char(b, s) < 0)
+    assert exact
+    errors = []
+    for N in (20, 40, 80, 160):
+        got = [v for v, _ in linear.fluctuation_borders(m, "kappa", {"Omega": Omega, "zeta": zeta}, harmonics=N,
+                                                         window=(0.05, 3.0))]
+        assert len(got) == len(exact), (N, got, exact)
+        errors.append(max(abs(g - e) for g, e in zip(got, exact)))
+    assert all(b < a / 4 for a, b in zip(errors, errors[1:])), errors  # measured: like N^-3, 7.9e-6 at N = 10
+    assert errors[-1] < 1e-8, errors  # no floor (an FFT of samples: 4.5e-4 at N = 160, 4.5e-3 at N = 20)
+    # the Floquet witness: the engine's monodromy steps to the jumps; borders by Brent on det(I -+ M)
+    chart = linear.stability_chart(m, "Omega", [Omega], "kappa", np.linspace(0.05, 3.0, 30), {"zeta": zeta},
+                                   method="floquet", steps=512)
+    floquet = chart.borders_at(Omega)
+    assert len(floquet) == len(exact) and max(abs(g - e) for g, e in zip(floquet, exact)) < 1e-8
