@@ -324,7 +324,7 @@ class _Executor:
     def batch(self):
         """Columns per round: many lanes per engine call (the calls are cheap), a few rounds for the progress
         bar and the checkpoint; on a cluster a few tasks per worker."""
-        return 4 * self.workers if self.client is not None else 32 * self.workers
+        return 4 * self.workers if self.client is not None else 64 * self.workers
 
     def run(self, X0, Pt, Pk, u):
         if self.client is None:

@@ -172,6 +172,7 @@ class Engine:
 
     def __init__(self, functions, sizes, compile=True):
         self.functions, self.sizes = tuple(functions), dict(sizes)
+        self._layouts = {}
         self.n, self.n_p, self.n_u = self.sizes["NX"], self.sizes["NP"], self.sizes["NU"]
         self._run = None
         if compile:
@@ -194,6 +195,20 @@ class Engine:
         return ("#define CASADI_SYMBOL_EXPORT static inline __attribute__((always_inline))\n"
                 "#define INLINE_GENERATED static inline __attribute__((always_inline))\n"
                 + generated + "\n" + defines + _KERNEL)
+
+    def _layout(self, lanes, p_periods, nc, n_samples, periods):
+        """One workspace's arrays in kernel.c's order (K0, X, P, U, S, logs, samples, quad, events, status):
+        their shapes and where each ends (remembered per call shape)."""
+        key = (lanes, p_periods, nc, n_samples, periods)
+        if key not in self._layouts:
+            n = self.n
+            shapes = ((lanes,), (lanes, n), (lanes, p_periods, self.n_p) if p_periods else (lanes, self.n_p),
+                      (lanes, self.n_u), (lanes, nc, n), (lanes, n), (lanes, n_samples, n), (lanes, periods),
+                      (lanes,), (lanes,))
+            if len(self._layouts) >= 256:
+                self._layouts.clear()
+            self._layouts[key] = shapes, tuple(int(v) for v in np.cumsum([math.prod(s) for s in shapes]))
+        return self._layouts[key]
 
     def serialize(self):
         """What :meth:`deserialize` rebuilds this engine from in another process (dask workers)."""
@@ -253,12 +268,8 @@ class Engine:
             raise InputError(f"p: {p_periods} parameter vectors per lane for {periods} periods")
         n, nc = self.n, {None: 0, "x": self.n, "xpu": self.n + self.n_p + self.n_u}[tangent]
         n_samples = count // every if every > 0 else 0
-        # one workspace, the arrays in kernel.c's order: K0, X, P, U, S, logs, samples, quad, events, status
-        shapes = [(lanes,), (lanes, n), (lanes, p_periods, self.n_p) if p_periods else (lanes, self.n_p),
-                  (lanes, self.n_u), (lanes, nc, n), (lanes, n), (lanes, n_samples, n), (lanes, periods), (lanes,),
-                  (lanes,)]
-        ends = np.cumsum([math.prod(s) for s in shapes])
-        work = np.zeros(int(ends[-1]))
+        shapes, ends = self._layout(lanes, p_periods, nc, n_samples, periods)
+        work = np.zeros(ends[-1])
         K0, X, P, U, S, logs, samples, quad, events, status = (
             work[b - math.prod(s):b].reshape(s) for s, b in zip(shapes, ends))
         K0[:], X[:], P[:] = k0, x0, p
@@ -285,14 +296,19 @@ class Engine:
                 lanes_between(0, lanes)
             else:
                 edges = np.linspace(0, lanes, min(int(workers), lanes) + 1).astype(int)
-                with ThreadPoolExecutor(len(edges) - 1) as pool:
-                    list(pool.map(lanes_between, edges[:-1], edges[1:]))
+                list(_pool(len(edges) - 1).map(lanes_between, edges[:-1], edges[1:]))
         return Run(x=X, tangent=S.transpose(0, 2, 1) if nc else None, samples=samples, quad=quad, logs=logs,
                    events=events.astype(int), status=status.astype(int))
 
 
 _ENGINES = {}
 _LOCK = threading.Lock()
+
+
+@lru_cache(maxsize=8)
+def _pool(workers):
+    """A thread pool of ``workers`` threads, kept for the process (the C calls release the GIL)."""
+    return ThreadPoolExecutor(workers, thread_name_prefix="gearctl-engine")
 
 
 @lru_cache(maxsize=64)
@@ -318,6 +334,13 @@ def engine(model):
         return hit
 
 
+@lru_cache(maxsize=64)
+def _period_gradient(model):
+    """``dT (p) -> dT/dp`` of the model's excitation period."""
+    s = model.symbolic
+    return ca.Function("dT", [s.param], [ca.jacobian(s.period_expr, s.param)])
+
+
 def _columns(v, k, m):
     """A vector (k,) or k x m values as m rows of k."""
     v = np.asarray(v, float)
@@ -337,8 +360,7 @@ class Segments:
     def __init__(self, model, steps_per_period, length, workers=1):
         self.model, self.engine = model, engine(model)
         self.steps_per_period, self.length, self.workers = int(steps_per_period), int(length), workers
-        s = model.symbolic
-        self._dT = ca.Function("dT", [s.param], [ca.jacobian(s.period_expr, s.param)])
+        self._dT = _period_gradient(model)
 
     def _run(self, X, k0, p, u, tangent=None, every=0):
         X = np.asarray(X, float).reshape(self.engine.n, -1)
