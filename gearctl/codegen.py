@@ -51,17 +51,25 @@ def _warn_once(msg):
         warnings.warn(msg, RuntimeWarning, stacklevel=3)
 
 
-def shared_library(source, prefix="gearctl", flags=()):
+def shared_library(source, prefix="gearctl", flags=(), key=None):
     """Path of the shared library built from the C ``source`` (cached on disk by its hash), or ``None``
-    without a compiler or when the build fails (with one warning). ``flags`` are added to the defaults."""
+    without a compiler or when the build fails (with one warning). ``flags`` are added to the defaults.
+    With ``key`` (a text that determines the source), ``source`` may be a callable, called only when the
+    library is not in the cache yet."""
     cc = compiler()
     if cc is None:
         return None
-    flags = ["-O1" if len(source) > _LARGE else "-O2", *_FLAGS, *flags]
-    key = hashlib.sha256((source + " ".join(flags) + ca.__version__).encode()).hexdigest()[:24]
-    lib = cache_dir() / f"{prefix}_{key}.so"
+    if key is None:
+        source = source() if callable(source) else source
+        key = source
+    size_flag = "-O1" if len(key) > _LARGE else "-O2"
+    digest = hashlib.sha256((key + size_flag + " ".join(flags) + ca.__version__).encode()).hexdigest()[:24]
+    lib = cache_dir() / f"{prefix}_{digest}.so"
     if lib.exists():
         return lib
+    if callable(source):
+        source = source()
+    flags = ["-O1" if len(source) > _LARGE else "-O2", *_FLAGS, *flags]
     lib.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         c_file = Path(tmp, f"{prefix}.c")

@@ -44,6 +44,9 @@ def jsonable(obj):
     if isinstance(obj, (list, tuple)):
         return [jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
+        if obj.dtype.kind == "f":  # whole arrays at once: NaN and infinities become null
+            finite = np.isfinite(obj)
+            return obj.tolist() if finite.all() else np.where(finite, obj, None).tolist()
         return jsonable(obj.tolist())
     if isinstance(obj, (np.floating, float)):
         v = float(obj)

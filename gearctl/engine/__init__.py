@@ -47,7 +47,7 @@ import re
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import casadi as ca
@@ -164,19 +164,28 @@ def _steps(field, switches, n, n_e, n_p, n_u, n_g, lanes, tangent):
 
 
 _KERNEL = (Path(__file__).with_name("kernel.c")).read_text()
+_THIS = Path(__file__).read_text()
 _FLAGS = ("-fvisibility=hidden", "-fno-semantic-interposition")
 
 
 class Engine:
     """The compiled integrator of one model (see the module notes); build through :func:`engine`."""
 
-    def __init__(self, functions, sizes, compile=True):
-        self.functions, self.sizes = tuple(functions), dict(sizes)
+    def __init__(self, functions, sizes, compile=True, *, key=None):
+        """``functions, sizes``: the engine's Functions and the kernel's size macros (:func:`_functions`), or
+        ``functions`` a callable returning both, called only when they are needed (a cache miss, the
+        fallback, serialisation); then ``sizes`` holds at least NX, NP, NU and ``key`` identifies the
+        generated source (so that a cached library is found without generating it)."""
+        if callable(functions):
+            self._build = functions
+        else:
+            built = tuple(functions), dict(sizes)
+            self._build = lambda: built
         self._layouts = {}
-        self.n, self.n_p, self.n_u = self.sizes["NX"], self.sizes["NP"], self.sizes["NU"]
+        self.n, self.n_p, self.n_u = sizes["NX"], sizes["NP"], sizes["NU"]
         self._run = None
         if compile:
-            lib = shared_library(self.source(), "gearctl_engine", _FLAGS)
+            lib = shared_library(self.source, "gearctl_engine", _FLAGS, key=key)
             if lib is not None:
                 run = ctypes.CDLL(str(lib)).gc_run_packed
                 run.restype = ctypes.c_int
@@ -187,6 +196,18 @@ class Engine:
             from gearctl.engine.fallback import Fallback
 
             self._fallback = Fallback(self)
+
+    @cached_property
+    def _built(self):
+        return self._build()
+
+    @property
+    def functions(self):
+        return self._built[0]
+
+    @property
+    def sizes(self):
+        return self._built[1]
 
     def source(self):
         """The C source of this model's engine: the generated model Functions, inlined into ``kernel.c``."""
@@ -330,8 +351,20 @@ def engine(model):
         if hit is None:
             if len(_ENGINES) >= 32:
                 _ENGINES.pop(next(iter(_ENGINES)))
-            hit = _ENGINES[model] = Engine(*_functions(model))
+            hit = _ENGINES[model] = Engine(lambda: _functions(model), _dimensions(model), key=_fingerprint(model))
         return hit
+
+
+def _dimensions(model):
+    return {"NX": len(model.states), "NP": len(model.parameters), "NU": len(model.inputs)}
+
+
+def _fingerprint(model):
+    """A text that determines the engine's generated source: the model's frozen field, output, period,
+    switching functions and jumps, the sizes, and the code that generates and drives them."""
+    s = model.symbolic
+    parts = [str(e) for e in (s.frozen_rhs_expr, s.output_expr, s.period_expr, s.switch_expr, s.jump_expr)]
+    return "\n".join([*parts, repr(_dimensions(model)), str(GROUP), _KERNEL, _THIS])
 
 
 @lru_cache(maxsize=64)
