@@ -231,6 +231,11 @@ class Engine:
             self._layouts[key] = shapes, tuple(int(v) for v in np.cumsum([math.prod(s) for s in shapes]))
         return self._layouts[key]
 
+    def prepared(self, lanes, steps_per_period, count, tangent=None, every=0):
+        """A :class:`_Prepared` call of :meth:`run` for this shape: its workspace kept between calls (the many
+        small calls of Newton iterations). Not thread-safe: one per caller."""
+        return _Prepared(self, lanes, int(steps_per_period), int(count), tangent, int(every))
+
     def serialize(self):
         """What :meth:`deserialize` rebuilds this engine from in another process (dask workers)."""
         return [f.serialize() for f in self.functions], self.sizes
@@ -374,6 +379,42 @@ def _period_gradient(model):
     return ca.Function("dT", [s.param], [ca.jacobian(s.period_expr, s.param)])
 
 
+class _Prepared:
+    """:meth:`Engine.run` for one call shape (constant parameters per lane), with its workspace allocated once:
+    ``call(X, P, U, K0) -> (x, tangent, samples, status)``, copies of the results."""
+
+    def __init__(self, engine, lanes, N, count, tangent, every):
+        if tangent not in TANGENTS:
+            raise InputError(f"tangent: expected one of None, 'x', 'xpu', got {tangent!r}")
+        self.engine, self.lanes, self.N, self.count, self.every, self.tangent = engine, lanes, N, count, every, tangent
+        n = engine.n
+        self.nc = {None: 0, "x": n, "xpu": n + engine.n_p + engine.n_u}[tangent]
+        self.periods = count // N + 2  # at most, from any first step
+        shapes, ends = engine._layout(lanes, 0, self.nc, count // every if every else 0, self.periods)
+        self.work = np.zeros(ends[-1])
+        (self.K0, self.X, self.P, self.U, self.S, _, self.samples, _, _, self.status) = (
+            self.work[b - math.prod(s):b].reshape(s) for s, b in zip(shapes, ends))
+        self.S_start = np.zeros_like(self.S)
+        if self.nc:
+            self.S_start[:, :n, :] = np.eye(n)
+        self.address = self.work.ctypes.data
+
+    def __call__(self, X, P, U, K0):
+        e = self.engine
+        if e._run is None:
+            r = e.run(X, P, U, steps_per_period=self.N, count=self.count, k0=K0, tangent=self.tangent, every=self.every)
+            return r.x, r.tangent, r.samples, r.status
+        self.K0[:], self.X[:], self.P[:], self.U[:] = K0, X, P, U
+        if self.nc:
+            self.S[:] = self.S_start
+        if self.every:
+            self.samples[:] = np.nan
+        e._run(self.lanes, 0, self.lanes, self.N, self.count, 0, self.nc, int(self.tangent == "xpu"), 0, self.every,
+               self.periods, self.address)
+        return (self.X.copy(), self.S.transpose(0, 2, 1).copy() if self.nc else None,
+                self.samples.copy() if self.every else None, self.status.astype(int))
+
+
 def _columns(v, k, m):
     """A vector (k,) or k x m values as m rows of k."""
     v = np.asarray(v, float)
@@ -394,19 +435,24 @@ class Segments:
         self.model, self.engine = model, engine(model)
         self.steps_per_period, self.length, self.workers = int(steps_per_period), int(length), workers
         self._dT = _period_gradient(model)
+        self._prepared = {}
 
     def _run(self, X, k0, p, u, tangent=None, every=0):
+        """``(x, tangent, samples)`` of the segments (lanes first), NaN where one failed."""
         X = np.asarray(X, float).reshape(self.engine.n, -1)
         m = X.shape[1]
         P, U = (_columns(v, k, m) for v, k in ((p, self.engine.n_p), (u, self.engine.n_u)))
-        r = self.engine.run(X.T, P, U, steps_per_period=self.steps_per_period, count=self.length, k0=k0,
-                            tangent=tangent, every=every, workers=self.workers)
-        bad = ~r.ok
+        key = (m, tangent, every)
+        call = self._prepared.get(key)
+        if call is None:
+            call = self._prepared[key] = self.engine.prepared(m, self.steps_per_period, self.length, tangent, every)
+        x, S, samples, status = call(X.T, P, U, k0)
+        bad = status != 0
         if bad.any():
-            r.x[bad] = np.nan
-            if r.tangent is not None:
-                r.tangent[bad] = np.nan
-        return r
+            x[bad] = np.nan
+            if S is not None:
+                S[bad] = np.nan
+        return x, S, samples
 
     @staticmethod
     def _side_by_side(blocks):
@@ -414,21 +460,20 @@ class Segments:
         return np.concatenate(list(blocks), axis=1) if len(blocks) else np.zeros((blocks.shape[1], 0))
 
     def end(self, X, k0, p, u):
-        return (self._run(X, k0, p, u).x.T,)
+        return (self._run(X, k0, p, u)[0].T,)
 
     def jac(self, X, k0, p, u):
-        r = self._run(X, k0, p, u, "x")
-        return r.x.T, self._side_by_side(r.tangent)
+        x, S, _ = self._run(X, k0, p, u, "x")
+        return x.T, self._side_by_side(S)
 
     def sens(self, X, k0, p, u):
         r"""With the parameter columns of the map between the grid instants :math:`t = kh(p)`,
         :math:`h = T(p)/N`: :math:`\partial x_e/\partial p = S_p + f(t_e, x_e)\,\partial t_e/\partial p -
         G f(t_s, x_s)\,\partial t_s/\partial p` (the tangent :math:`S_p` is taken at fixed times)."""
-        r = self._run(X, k0, p, u, "xpu")
+        xe, S, _ = self._run(X, k0, p, u, "xpu")
         n, n_p, N = self.engine.n, self.engine.n_p, self.steps_per_period
         X = np.asarray(X, float).reshape(n, -1)
         m = X.shape[1]
-        S = r.tangent
         P, U = (_columns(v, k, m).T for v, k in ((p, n_p), (u, self.engine.n_u)))
         ks = np.broadcast_to(np.asarray(k0) % N, (m,)).astype(float)
         Gp = S[:, :, n:n + n_p].copy()
@@ -437,11 +482,10 @@ class Segments:
             dh = dT(P[:, j])[0].ravel() / N
             h = float(period(P[:, j])[0].ravel()[0]) / N  # unchecked: trial points may be odd
             f_s = rhs(ks[j] * h, X[:, j], P[:, j], U[:, j])[0].ravel()
-            f_e = rhs((ks[j] + self.length) * h, r.x[j], P[:, j], U[:, j])[0].ravel()
+            f_e = rhs((ks[j] + self.length) * h, xe[j], P[:, j], U[:, j])[0].ravel()
             Gp[j] += np.outer(f_e, (ks[j] + self.length) * dh) - S[j, :, :n] @ np.outer(f_s, ks[j] * dh)
-        return (r.x.T, self._side_by_side(S[:, :, :n]), self._side_by_side(Gp), self._side_by_side(S[:, :, n + n_p:]))
+        return (xe.T, self._side_by_side(S[:, :, :n]), self._side_by_side(Gp), self._side_by_side(S[:, :, n + n_p:]))
 
     def path(self, X, k0, p, u):
         """The states after each step: n x (m length)."""
-        r = self._run(X, k0, p, u, every=1)
-        return (r.samples.reshape(-1, self.engine.n).T,)
+        return (self._run(X, k0, p, u, every=1)[2].reshape(-1, self.engine.n).T,)
