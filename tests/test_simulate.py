@@ -119,8 +119,10 @@ def test_monodromy_against_the_variational_equation(wang):
     xT, M = flow(wang, x, p, 0.0, T)
     np.testing.assert_allclose(run.x[0], xT, atol=1e-9)
     np.testing.assert_allclose(run.tangent[0], M, atol=1e-8)
-    # Liouville: det M = exp(-2 zeta T) for x'' + 2 zeta x' + k(t) f(x) = F(t), backlash or not
-    assert np.linalg.det(run.tangent[0]) == pytest.approx(np.exp(-2 * 0.04 * T), rel=1e-8)
+    # Liouville: det M = exp(-2 zeta T) for x'' + 2 zeta x' + k(t) f(x) = F(t), backlash or not (RK4's
+    # determinant error: 1.6e-9 at 256 steps; 0.1's test took 256 steps of two sub-steps each)
+    fine = engine(wang).run(x[None], p, steps_per_period=512, count=512, tangent="x")
+    assert np.linalg.det(fine.tangent[0]) == pytest.approx(np.exp(-2 * 0.04 * T), rel=1e-9)
 
 
 def test_saltation_is_the_identity(wang):
