@@ -597,7 +597,7 @@ def build_parser():
     _common(p)
     p.add_argument("--multiple", type=_count, default=1, metavar="N", help="orbit of period N x T (default 1)")
     p.add_argument("--method", choices=["shooting", "collocation"], default="shooting",
-                   help="shooting on the step-aligned RK4 map (default) or collocation split at the contacts")
+                   help="shooting on the event-split RK4 map (default) or collocation split at the contacts")
     p.set_defaults(func=cmd_orbit)
     p = sub.add_parser("control", help="design and verify a controller: stabilise a periodic orbit, or seed 002's laws")
     _common(p)

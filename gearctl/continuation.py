@@ -69,7 +69,7 @@ zero of the test function, not an interpolation.
 
 The dead zone
 -------------
-Shooting's step-aligned RK4 map is exact at the kinks to about :math:`10^{-10}`. Collocation
+Shooting's event-split RK4 map is exact at the kinks to about :math:`10^{-10}`. Collocation
 works on the same protocol: after every accepted point ``disc.check`` asks whether the mesh
 still fits the orbit (a contact appeared, shrank towards a grazing or passed :math:`t = 0`, or
 the error monitor is no longer balanced); if not, the test functions are compared first on the

@@ -8,7 +8,7 @@ Sampled (orbit-targeting) loops -- ``dlqr``, ``place``, ``ogy``, ``periodic-lqr`
     stable or not). The orbit period is cut into :math:`M = n\,m` holds of equal length
     (``holds`` :math:`= m` per excitation period). Over hold :math:`j` the actuation :math:`a_j`
     -- the model's input :math:`u` (a correction force), or for OGY a small change
-    :math:`\delta p` of one parameter -- is held constant, and the step-aligned RK4 map of the
+    :math:`\delta p` of one parameter -- is held constant, and the event-split RK4 map of the
     hold (:mod:`gearctl.simulation`, AD through the steps) gives
     :math:`e_{j+1} = G_j e_j + B_j a_j + O(|e|^2, |a|^2)`, :math:`e_j = x_j - x^*_j`.
     The linearised map of the orbit period is

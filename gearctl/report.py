@@ -123,7 +123,7 @@ def orbit_section(model, overrides, out):
         numbers[f"{o.method}: |multiplier| max"] = float(abs(o.multipliers[0]))
         numbers[f"{o.method}: Liouville error"] = o.liouville_error
     body = ("<p>The T-periodic orbit, stable or not, found directly (no phase condition: the forcing fixes it) "
-            "by single shooting on the step-aligned RK4 map (256 steps per period) and by Gauss-Legendre "
+            "by single shooting on the event-split RK4 map (256 steps per period) and by Gauss-Legendre "
             "collocation (degree 4, 60 intervals, mesh split at the contact/separation instants). Multipliers "
             "from the exact monodromy; the Liouville error is |det M - exp(&int; tr J dt)|.</p>"
             + _table(rows, ["method", "x(0)", "Floquet multipliers", "stability", "Liouville error", "time (s)"]))
@@ -153,7 +153,7 @@ def sweep_section(model, overrides, out):
     rows = [(f"{a:.4g} - {b:.4g}", f"{la} -> {lb}") for a, b, la, lb in res.transitions()]
     body = (f"<p>Omega from {values[0]:.4g} to {values[-1]:.4g} (0.28 to 1.4 times its value), {len(values)} values, "
             f"each from the zero state: {res.options['transient']} transient + {res.options['periods']} kept "
-            f"periods, {res.options['steps_per_period']} step-aligned RK4 steps per period "
+            f"periods, {res.options['steps_per_period']} event-split RK4 steps per period "
             f"(<code>gearctl sweep {html.escape(model.name)} --param Omega --start fresh</code>). Period detection up "
             f"to 32 at relative tolerance 1e-6; chaos when the largest Lyapunov exponent exceeds 0.002.</p>"
             + _table([(k, f"{v:.6g}" if isinstance(v, float) else v) for k, v in numbers.items()], ["quantity", "value"])
@@ -276,7 +276,7 @@ def continuation_section(model, overrides, out):
              ", ".join(f"{m.real:.5f}{m.imag:+.5f}i" for m in s.multipliers)) for s in br.special_points]
     numbers = {f"{s.type} {i + 1} (Omega)": s.value for i, s in enumerate(br.special_points)}
     numbers.update({"points": len(br.points), "continuation time (s)": br.elapsed_s})
-    body = (f"<p>Pseudo-arclength continuation of the period-1 orbit (shooting, 128 step-aligned RK4 steps per "
+    body = (f"<p>Pseudo-arclength continuation of the period-1 orbit (shooting, 128 event-split RK4 steps per "
             f"period, exact backlash) from Omega = 2.5 down to 0.5: {len(br.points)} points in {br.elapsed_s:.2f} s, "
             f"end: {html.escape(br.end_reason)}. Folds (LP, multiplier +1) and period doublings (PD, -1) located "
             "to 1e-10 in Omega.</p>"
