@@ -2,7 +2,7 @@
 frequency response with its folds, two-parameter fold/PD curves, and the smoothed dead zone's convergence.
 
 Writes ``continuation.md`` and the figures into ``--out``. Everything is computed on the exact
-backlash by shooting (step-aligned RK4, 256 steps per period; 128 in ``--quick``), compared with
+backlash by shooting (event-split RK4, 256 steps per period; 128 in ``--quick``), compared with
 gearctl's own brute-force sweeps (``gearctl.sweep``) and with the papers' numbers.
 """
 
@@ -46,7 +46,7 @@ def main():
     out = args.out
     shoot = Shooting(steps_per_period=128 if quick else 256)
     lines = ["# Continuation of periodic orbits: folds, period doublings, cascades", "",
-             f"Shooting on the exact dead zone, {shoot.steps_per_period} step-aligned RK4 steps per period; "
+             f"Shooting on the exact dead zone, {shoot.steps_per_period} event-split RK4 steps per period; "
              "special points located to 1e-10 in the parameter (their `precision` column). "
              "`--quick` (CI) uses coarser settings; the numbers below are from "
              + ("the quick run." if quick else "the full run."), ""]

@@ -223,7 +223,7 @@ def main():
     text = f"""# Periodic orbits of wang2017: unstable orbits, loss of stability, collocation accuracy
 
 {"Quick run (CI): coarse grids." if args.quick else "Full run."} Total time {time.perf_counter() - started:.0f} s.
-Orbits by single shooting (step-aligned RK4, 256 steps per period, AD monodromy) and by
+Orbits by single shooting (event-split RK4, 256 steps per period, monodromy from the tangent) and by
 Gauss-Legendre collocation (degree 4, 60 intervals, mesh split at the contact/separation
 instants). No phase condition: the forcing fixes the period and the phase.
 
@@ -232,7 +232,7 @@ instants). No phase condition: the forcing fixes the period and the phase.
 {markdown_table(["case", "method", "x(0)", "Floquet multipliers", "stability", "Liouville error", "time (s)"], rows_u)}
 
 Both methods agree (x(0) to about 1e-10, multipliers to the RK4 error of the shooting monodromy,
-~1e-7 at 256 steps; collocation agrees with a tight SciPy variational integration to ~1e-11,
+~4e-9 at 256 steps; collocation agrees with a tight SciPy variational integration to ~1e-11,
 see `tests/test_orbits.py`). Every orbit is a saddle with one real multiplier below -1: the
 attractor that the simulations settle on is what the period doubling of this orbit produced
 (period 2 at Omega = 1.45, a long period at 1.8, the chaotic attractor of the paper's Fig. 7d at

@@ -131,7 +131,7 @@ def main():
 
 {'Quick run (CI): coarse grid, short transients.' if quick else 'Full run.'} {len(values)} values of
 omega/omega_n over 0.1-1.1 (plus the paper's named values), {kw['transient']} transient + {kw['periods']} kept
-periods, {kw['steps_per_period']} step-aligned RK4 steps per period; forward (up) and backward (down) sweeps carry
+periods, {kw['steps_per_period']} event-split RK4 steps per period; forward (up) and backward (down) sweeps carry
 the final state into the next value (`gearctl sweep samani2021-case1 --param Omega --direction both`).
 Time: case 1 {one.elapsed_s:.1f} s, case 2 {two.elapsed_s:.1f} s for both branches.
 

@@ -125,10 +125,10 @@ Poincare maps at the paper's values (next figure of the paper):
 ![noisy exponent](wang2017_{tag}_noisy_lyapunov.png) ![Poincare](wang2017_{tag}_noisy_poincare.png)
 """)
 
-    write(args.out, "wang2017_sweeps", f"""# Seed 002 (Wang et al. 2017): bifurcation diagrams with stochastic perturbations
+    write(args.out, "wang2017_sweeps", f"""# Wang et al. 2017: bifurcation diagrams with stochastic perturbations
 
 {'Quick run (CI): coarse grids, short transients.' if quick else 'Full run.'} Each value from the zero state,
-{kw['transient']} transient + {kw['periods']} kept periods, 64 step-aligned RK4 steps per period
+{kw['transient']} transient + {kw['periods']} kept periods, 144 event-split RK4 steps per period (the default)
 (`gearctl sweep wang2017 --param NAME --start fresh [--seed S]`). Noise: in each excitation period every perturbed
 parameter is its value plus a Gaussian draw truncated at the bound (redrawn outside), held over that period.
 Classification: a period up to 32 at tolerance 1e-6 (clean) or {NOISY_TOL:g} (noisy: "period-n with a noisy
