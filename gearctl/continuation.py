@@ -82,7 +82,6 @@ orients the new tangent. ``disc.valid`` rejects a step whose switching instants 
 import math
 import time
 from dataclasses import asdict, dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
@@ -438,6 +437,7 @@ class _Problem:
 
     def evaluate(self, z, t_prev, iterations=0):
         """Tangent, multipliers, test functions and orbit of the converged point ``z``."""
+        from gearctl.engine import along
         from gearctl.floquet import sorted_multipliers
 
         w, p = z[:-1], self.params(z[-1])
@@ -449,21 +449,11 @@ class _Problem:
         M = self.disc.sensitivities(w, p, self.u)[0]
         mu = sorted_multipliers(M)
         tt, X = self.disc.orbit(w, p, self.u)
-        y = _output(self.model, tt.size)(tt, X, p)
+        y = along(self.model, "output", tt.size, tt, X, p)[0].ravel()
         T = self.model.excitation_period(p)
         poincare = np.interp(T * np.arange(self.disc.multiple), tt, y)
         return _Point(z=np.array(z, float), t=t, lu=system.factorise(Jw, Jl, W * t), mu=mu, M=M,
                       tests=_tests(mu, t), orbit=(tt, X), y=y, poincare=poincare, iterations=iterations)
-
-
-@lru_cache(maxsize=16)
-def _output_map(model, size):
-    return model.functions.output.map(size)
-
-
-def _output(model, size):
-    f = _output_map(model, size)
-    return lambda t, X, p: np.array(f(t[None, :], X, p)).ravel()
 
 
 def _tests(mu, t):

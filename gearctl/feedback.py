@@ -70,7 +70,6 @@ Seed 002 §4 laws -- ``linear``, ``nonlinear``, ``periodic-signal``, ``constant-
 import math
 import time
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np

@@ -188,7 +188,7 @@ def fourier_form(model, P, x_ref, samples=SAMPLES, forcing=True):
     f_hat : ndarray (count, K, n), or None without ``forcing`` (stability needs A only)
     """
     P = np.atleast_2d(np.asarray(P, float))
-    count, n, K = P.shape[0], len(model.states), int(samples)
+    K = int(samples)
     T = np.array([model.excitation_period(p) for p in P])
     if model.symbolic.jump_expr.size2():
         return _piecewise_fourier(model, P, x_ref, K, T, forcing)
@@ -217,7 +217,6 @@ def _piecewise_fourier(model, P, x_ref, K, T, forcing):
     :math:`G` = ``K + 16`` Gauss--Legendre nodes (exact for the oscillating kernel of every kept harmonic),
     :math:`\hat A_m = \frac1T\sum_{pieces}\sum_j w_j A(t_j)e^{-im\Omega t_j}`. Each node lies inside its
     piece, so the waveform is evaluated on the right side of every jump."""
-    count, n = P.shape[0], len(model.states)
     z, w = np.polynomial.legendre.leggauss(K + 16)
     nodes, weights = [], []
     for p, Tp in zip(P, T):

@@ -10,6 +10,7 @@ excitation period :math:`T(p)`. Every algorithm calls the same Functions of
     rhs    (t, x, p, u) -> xdot        jac_x (t, x, p, u) -> A = df/dx
     output (t, x, p)    -> y           jac_p (t, x, p, u) -> df/dp
     period (p)          -> T           jac_u (t, x, p, u) -> B = df/du
+    trace (t, x, p, u)  -> tr df/dx    (the Liouville integrand)
     switches (t, x, p, u) -> (g, dg/dt, d2g/dt2): the dead zones' switching functions and their
                              rates along the flow
     jumps (p)           -> J           per jump in time: the phase's rate, its value at t = 0 and
@@ -345,6 +346,7 @@ class Model:
             jac_x=F("jac_x", args, [ca.jacobian(f, x)], names, ["A"]),
             jac_p=F("jac_p", args, [ca.jacobian(f, p)], names, ["dfdp"]),
             jac_u=F("jac_u", args, [ca.jacobian(f, u)], names, ["B"]),
+            trace=F("trace", args, [ca.trace(ca.jacobian(f, x))], names, ["tr"]),
             output=F("output", [t, x, p], [s.output_expr], ["t", "x", "p"], ["y"]),
             period=F("period", [p], [s.period_expr], ["p"], ["T"]),
             switches=F("switches", args, [s.switch_expr, s.switch_rate_expr, s.switch_accel_expr], names,
@@ -405,6 +407,7 @@ class _Functions:
     jac_x: ca.Function
     jac_p: ca.Function
     jac_u: ca.Function
+    trace: ca.Function
     output: ca.Function
     period: ca.Function
     switches: ca.Function

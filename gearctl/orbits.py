@@ -70,11 +70,10 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 from gearctl.codegen import buffered
-from gearctl.engine import Segments, engine
+from gearctl.engine import Segments, along, engine
 from gearctl.errors import InputError, NumericalError
 from gearctl.floquet import floquet
 from gearctl.newton import AtParameters, NewtonOptions, NewtonResult, newton
-from gearctl.simulation import simulate
 
 METHODS = ("shooting", "collocation")
 
@@ -141,21 +140,11 @@ class Discretisation:
         raise NotImplementedError
 
 
-@lru_cache(maxsize=64)
-def _along(model, what, count):
-    """The trace of df/dx, the switching functions or the output of ``model``, mapped over ``count`` points."""
-    s, f = model.symbolic, model.functions
-    if what == "trace":
-        fn = ca.Function("trace", [s.t, s.state, s.param, s.input], [ca.trace(ca.jacobian(s.rhs_expr, s.state))])
-    else:
-        fn = {"switches": f.switches, "output": f.output}[what]
-    return fn.map(count)
-
-
 def _on(model, what, t, *args):
-    """The outputs of :func:`_along` at the times ``t`` (1-D) and the states, parameters (, inputs) ``args``."""
-    t = np.asarray(t, float)
-    return buffered(_along(model, what, t.size))(t, *args)
+    """The outputs of the model Function ``what`` at the times ``t`` (1-D) and the states, parameters (,
+    inputs) ``args`` (:func:`gearctl.engine.along`)."""
+    t = np.asarray(t, float).ravel()
+    return along(model, what, t.size, t, *args)
 
 
 # -- shooting ----------------------------------------------------------------------------------------------

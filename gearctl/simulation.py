@@ -166,7 +166,7 @@ def simulate(model, params=None, *, x0=None, transient=300, periods=100, method=
                                        method, rtol, atol)
     xs = _finite(xs, "the simulation", model.name)
     t = T * (transient + np.arange(periods * samples_per_period + 1) / samples_per_period)
-    y = along(model, "output", t, xs, p)[0].ravel()
+    y = along(model, "output", t.size, t, xs, p)[0].ravel()
     y = _finite(y, "the output", model.name)
     rms = math.sqrt(max(float(q), 0.0) / (periods * T))
     options.update(transient=transient, periods=periods, samples_per_period=samples_per_period)

@@ -72,7 +72,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gearctl.codegen import buffered
+from gearctl.engine import along
 from gearctl.errors import InputError
 from gearctl.io import dumps, jsonable
 from gearctl.simulation import _BLOWUP, _check_int
@@ -494,13 +494,6 @@ def sweep(model, param, values, params=None, *, direction="up", start="carry", x
     records = _checkpoint_lines(checkpoint, fingerprint, resume) if checkpoint is not None else {}
     reused = len(records)
     n, u = len(model.states), np.zeros(len(model.inputs))
-    mapped = {}
-
-    def along(name, count):
-        """The model's output or period Function mapped over ``count`` columns (one call per round)."""
-        if (name, count) not in mapped:
-            mapped[name, count] = buffered(getattr(model.functions, name).map(count))
-        return mapped[name, count]
 
     def order(chain):
         idx = range(len(vals))
@@ -566,8 +559,8 @@ def sweep(model, param, values, params=None, *, direction="up", start="carry", x
             Pt = np.hstack([P[:, :transient] for _, P in cols])
             Pk = np.hstack([P[:, transient:] for _, P in cols])
             X, Q, L = executor.run(X0, Pt, Pk, u)
-            Y = along("output", X.shape[1])(0.0, X, Pk)[0].ravel()
-            Tk = along("period", X.shape[1])(Pk)[0].ravel()
+            Y = along(model, "output", X.shape[1], 0.0, X, Pk)[0].ravel()
+            Tk = along(model, "period", X.shape[1], Pk)[0].ravel()
             new = []
             for j, (c, s, i, _) in enumerate(batch):
                 kept = slice(j * periods, (j + 1) * periods)

@@ -342,11 +342,11 @@ def _mapped(model, name, count):
     return getattr(model.functions, name).map(count)
 
 
-def along(model, name, t, *args):
-    """The model Function ``name`` (``output``, ``switches``, ...) at the times ``t`` (1-D) and the columns of
-    ``args`` (states, parameters, ...), in one buffered call of its map."""
-    t = np.asarray(t, float).ravel()
-    return buffered(_mapped(model, name, t.size))(t, *args)
+def along(model, name, count, *args):
+    """The outputs of the model Function ``name`` (``output``, ``switches``, ``trace``, ``period``, ...) at
+    ``count`` columns of ``args`` (an argument given once is shared by every column), in one buffered call
+    of its map."""
+    return buffered(_mapped(model, name, int(count)))(*args)
 
 
 def engine(model):

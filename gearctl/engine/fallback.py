@@ -107,7 +107,6 @@ class Fallback:
 
     def run(self, lanes, N, K0, count, X, P, p_periods, U, S, nc, sens, lyap, logs, every, samples, quad, events,
             status):
-        n = self.sizes["NX"]
         for l in range(lanes):
             x = X[l].copy()
             Sl = S[l].T.copy() if nc else None
