@@ -95,10 +95,6 @@ class Run:
         return self.status == 0
 
 
-STATUS = {0: "ok", 1: "blow-up: a state exceeded 1e12 or became NaN; check the parameters or the step size",
-          2: "more than 16 contacts in one step; raise steps_per_period"}
-
-
 def _functions(model):
     """The model's engine Functions (see ``kernel.c``) and their sizes."""
     s = model.symbolic
@@ -121,8 +117,7 @@ def _functions(model):
         F("gc_T", [p], [s.period_expr]),
         F("gc_j", [p], [ca.vec(s.jump_expr)]),
     ]
-    field = F("field", [E, t, x, p, u, sig, tm], [fb, yb])
-    switches = F("switches", [t, x, p, u], [s.switch_expr])
+    field, switches = funcs[1], funcs[4]  # gc_f and gc_g, inlined into the generated steps
     funcs += [_steps(field, switches, n, E.numel(), p.numel(), u.numel(), sig.numel(), lanes, tangent)
               for lanes in (1, GROUP) for tangent in (False, True)]
     # dense outputs: the kernel reads every entry (a structural zero of a Jacobian is written as 0)
@@ -231,6 +226,18 @@ class Engine:
             self._layouts[key] = shapes, tuple(int(v) for v in np.cumsum([math.prod(s) for s in shapes]))
         return self._layouts[key]
 
+    def _columns(self, tangent):
+        """Columns of the tangent: none, d/dx0, or d/dx0 and d/d(p, u)."""
+        if tangent not in TANGENTS:
+            raise InputError(f"tangent: expected one of None, 'x', 'xpu', got {tangent!r}")
+        return {None: 0, "x": self.n, "xpu": self.n + self.n_p + self.n_u}[tangent]
+
+    def _workspace(self, lanes, p_periods, nc, n_samples, periods):
+        """A zeroed workspace and its arrays, as ``kernel.c``'s ``gc_run_packed`` reads them."""
+        shapes, ends = self._layout(lanes, p_periods, nc, n_samples, periods)
+        work = np.zeros(ends[-1])
+        return work, tuple(work[b - math.prod(s):b].reshape(s) for s, b in zip(shapes, ends))
+
     def prepared(self, lanes, steps_per_period, count, tangent=None, every=0):
         """A :class:`_Prepared` call of :meth:`run` for this shape: its workspace kept between calls (the many
         small calls of Newton iterations). Not thread-safe: one per caller."""
@@ -281,8 +288,6 @@ class Engine:
         -------
         Run
         """
-        if tangent not in TANGENTS:
-            raise InputError(f"tangent: expected one of None, 'x', 'xpu', got {tangent!r}")
         N, count, every = int(steps_per_period), int(count), int(every)
         x0 = np.asarray(x0, dtype=float)
         lanes = 1 if x0.ndim == 1 else x0.shape[0]
@@ -292,12 +297,10 @@ class Engine:
         periods = int(((k0 + count - 1) // N - k0 // N).max()) + 1
         if p_periods and p_periods < periods:
             raise InputError(f"p: {p_periods} parameter vectors per lane for {periods} periods")
-        n, nc = self.n, {None: 0, "x": self.n, "xpu": self.n + self.n_p + self.n_u}[tangent]
+        n, nc = self.n, self._columns(tangent)
         n_samples = count // every if every > 0 else 0
-        shapes, ends = self._layout(lanes, p_periods, nc, n_samples, periods)
-        work = np.zeros(ends[-1])
-        K0, X, P, U, S, logs, samples, quad, events, status = (
-            work[b - math.prod(s):b].reshape(s) for s, b in zip(shapes, ends))
+        work, (K0, X, P, U, S, logs, samples, quad, events, status) = self._workspace(
+            lanes, p_periods, nc, n_samples, periods)
         K0[:], X[:], P[:] = k0, x0, p
         if u is not None:
             U[:] = np.asarray(u, float).reshape(-1, self.n_u) if self.n_u else 0.0
@@ -384,16 +387,12 @@ class _Prepared:
     ``call(X, P, U, K0) -> (x, tangent, samples, status)``, copies of the results."""
 
     def __init__(self, engine, lanes, N, count, tangent, every):
-        if tangent not in TANGENTS:
-            raise InputError(f"tangent: expected one of None, 'x', 'xpu', got {tangent!r}")
         self.engine, self.lanes, self.N, self.count, self.every, self.tangent = engine, lanes, N, count, every, tangent
         n = engine.n
-        self.nc = {None: 0, "x": n, "xpu": n + engine.n_p + engine.n_u}[tangent]
+        self.nc = engine._columns(tangent)
         self.periods = count // N + 2  # at most, from any first step
-        shapes, ends = engine._layout(lanes, 0, self.nc, count // every if every else 0, self.periods)
-        self.work = np.zeros(ends[-1])
-        (self.K0, self.X, self.P, self.U, self.S, _, self.samples, _, _, self.status) = (
-            self.work[b - math.prod(s):b].reshape(s) for s, b in zip(shapes, ends))
+        self.work, (self.K0, self.X, self.P, self.U, self.S, _, self.samples, _, _, self.status) = engine._workspace(
+            lanes, 0, self.nc, count // every if every else 0, self.periods)
         self.S_start = np.zeros_like(self.S)
         if self.nc:
             self.S_start[:, :n, :] = np.eye(n)
@@ -431,9 +430,9 @@ class Segments:
     A segment that blows up ends in NaN.
     """
 
-    def __init__(self, model, steps_per_period, length, workers=1):
+    def __init__(self, model, steps_per_period, length):
         self.model, self.engine = model, engine(model)
-        self.steps_per_period, self.length, self.workers = int(steps_per_period), int(length), workers
+        self.steps_per_period, self.length = int(steps_per_period), int(length)
         self._dT = _period_gradient(model)
         self._prepared = {}
 

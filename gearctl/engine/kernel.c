@@ -76,11 +76,12 @@ INLINE void tangent_rate(const double *A, const double *B, const double *S, int 
 }
 
 /* One RK4 piece of length dt from (t, x) in the lane's frozen mode. E3 (3 x NE: at t, t + dt/2, t + dt)
- * may be given (the table), else the time parts are computed. S (NX x nc) is advanced in place when nc > 0;
+ * may be given (the table), else the time parts are computed, except those at the start or end given in
+ * E_start, E_end (a piece that starts or ends on the grid). S (NX x nc) is advanced in place when nc > 0;
  * sens: the columns after the first NX are d/d(p, u) (direct path, gc_fs). */
-INLINE void rk4_piece_known(lane_t *L, const double *E3, double t, double dt, double tm, const double *x, double *x1,
-                            double *q, double *S, const int nc, const int sens, const double *E_start,
-                            const double *E_end) {
+INLINE void rk4_piece(lane_t *L, const double *E3, double t, double dt, double tm, const double *x, double *x1,
+                      double *q, double *S, const int nc, const int sens, const double *E_start,
+                      const double *E_end) {
   double Eb[3 * (NE > 0 ? NE : 1)];
   const double *E = E3;
   if (!E && !sens) { /* the time parts at the piece's start, middle and end (some known from the table) */
@@ -117,11 +118,6 @@ INLINE void rk4_piece_known(lane_t *L, const double *E3, double t, double dt, do
   for (int i = 0; i < NX * nc; i++) S[i] += h6 * (K1[i] + 2 * (K2[i] + K3[i]) + K4[i]);
 }
 
-INLINE void rk4_piece(lane_t *L, const double *E3, double t, double dt, double tm, const double *x, double *x1,
-                      double *q, double *S, const int nc, const int sens) {
-  rk4_piece_known(L, E3, t, dt, tm, x, x1, q, S, nc, sens, 0, 0);
-}
-
 /* Index of the first switching function whose sign at g disagrees with its side, or -1. */
 INLINE int crossed(const lane_t *L, const double *g) {
   for (int i = 0; i < NG; i++)
@@ -140,7 +136,7 @@ static double locate(lane_t *L, int i, double t, double dt, double tm, const dou
     th = b - fb * (b - a) / (fb - fa);
     if (!(th > a && th < b)) th = 0.5 * (a + b);
     q = 0;
-    rk4_piece_known(L, 0, t, th * dt, tm, x, x1, &q, 0, 0, 0, E_start, 0);
+    rk4_piece(L, 0, t, th * dt, tm, x, x1, &q, 0, 0, 0, E_start, 0);
     call_g(L, t + th * dt, x1, g);
     double f = g[i];
     if (fabs(f) <= small) return th;
@@ -170,7 +166,7 @@ INLINE int piece(lane_t *L, const double *E3, double t, double dt, double tm, do
       i = crossed(L, g);
     } else {
       if (nc) memcpy(S0, S, sizeof(double) * NX * nc);
-      rk4_piece_known(L, use_table ? E3 : 0, t + done, rest, tm, x, x1, &q1, S0, nc, sens, 0, E3 ? E3 + 2 * NE : 0);
+      rk4_piece(L, use_table ? E3 : 0, t + done, rest, tm, x, x1, &q1, S0, nc, sens, 0, E3 ? E3 + 2 * NE : 0);
       if (NG > 0) {
         call_g(L, t + dt, x1, g);
         i = crossed(L, g);
@@ -192,7 +188,7 @@ INLINE int piece(lane_t *L, const double *E3, double t, double dt, double tm, do
       if (tj < th) { th = tj; first = j; }
     }
     q1 = 0;
-    rk4_piece_known(L, 0, t + done, th * rest, tm, x, x1, &q1, S, nc, sens, use_table ? E3 : 0, 0);
+    rk4_piece(L, 0, t + done, th * rest, tm, x, x1, &q1, S, nc, sens, use_table ? E3 : 0, 0);
     memcpy(x, x1, sizeof(double) * NX);
     *q += q1;
     L->sig[first] = -L->sig[first];
@@ -363,8 +359,7 @@ INLINE void run_group(run_t *R, int G, long N, long count, const double *P, long
       for (; s < stretch; s++) {
         plain_steps(R, G, nc, x1, q1, g1, S1);
         int hit = 0;
-        for (int g = 0; g < G; g++)
-          for (int c = 0; c < NG; c++) hit |= R[g].L.sig[c] * g1[g][c] < 0;
+        for (int g = 0; g < G; g++) hit |= crossed(&R[g].L, g1[g]) >= 0;
         if (hit) break;
         for (int g = 0; g < G; g++) {
           run_t *r = &R[g];
