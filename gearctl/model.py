@@ -364,20 +364,9 @@ class Model:
 
     def jump_times(self, p):
         """The instants in (0, T) where a stiffness of this model jumps in time (waveforms' jump phases), sorted."""
-        s = self.symbolic
-        if not s.jump_expr.size2():
+        if not self.symbolic.jump_expr.size2():
             return np.zeros(0)
-        T = self.excitation_period(p)
-        J = np.array(buffered(self.functions.jumps)(p)[0]).reshape(3, -1, order="F")
-        out = []
-        for rate, c, phase in J.T:
-            if rate == 0:
-                continue
-            lo, hi = sorted((c, c + rate * T))
-            m = np.arange(math.ceil(lo / (2 * math.pi) - phase), math.floor(hi / (2 * math.pi) - phase) + 1)
-            t = (2 * math.pi * (m + phase) - c) / rate
-            out.extend(t[(t > 0) & (t < T)])
-        return np.unique(out)
+        return jump_instants(buffered(self.functions.jumps)(p)[0], self.excitation_period(p))
 
     def describe(self):
         """A JSON-ready description (as ``gearctl models --json`` lists it)."""
@@ -394,6 +383,21 @@ class Model:
                            for q in self.parameters],
             **({"geometry": self.meta["geometry"]} if "geometry" in self.meta else {}),
         }
+
+
+def jump_instants(J, T):
+    r"""The instants in (0, T) of the jumps ``J`` (3 x jumps, or its column-major ``vec``: per jump the phase's
+    rate :math:`a`, its value :math:`c` at t = 0 and the jump phase :math:`\varphi`), sorted: the solutions
+    of :math:`a t + c = 2\pi(\varphi + m)`, m an integer. ``kernel.c`` computes the same per period."""
+    out = []
+    for rate, c, phase in np.asarray(J, float).reshape(3, -1, order="F").T:
+        if rate == 0:
+            continue
+        lo, hi = sorted((c, c + rate * T))
+        m = np.arange(math.ceil(lo / (2 * math.pi) - phase), math.floor(hi / (2 * math.pi) - phase) + 1)
+        t = (2 * math.pi * (m + phase) - c) / rate
+        out.extend(t[(t > 0) & (t < T)])
+    return np.unique(out)
 
 
 def _finite(v):

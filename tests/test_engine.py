@@ -109,3 +109,14 @@ def test_pgf_borders_of_the_rectangular_stiffness_converge_without_a_sampling_fl
                                    method="floquet", steps=512)
     floquet = chart.borders_at(Omega)
     assert len(floquet) == len(exact) and max(abs(g - e) for g, e in zip(floquet, exact)) < 1e-8
+
+
+def test_virtual_machine_steps_to_the_same_jumps():
+    """Without a compiler the Python kernel splits at the same jump instants: the same monodromy."""
+    from gearctl.engine import Engine, _functions
+
+    m = meissner()
+    p = m.parameter_values()
+    a = engine(m).run(np.zeros((1, 2)), p, steps_per_period=64, count=64, tangent="x")
+    b = Engine(*_functions(m), compile=False).run(np.zeros((1, 2)), p, steps_per_period=64, count=64, tangent="x")
+    np.testing.assert_allclose(a.tangent, b.tangent, rtol=0, atol=1e-13)

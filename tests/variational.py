@@ -10,21 +10,10 @@ from scipy.integrate import solve_ivp
 
 
 def jump_times(model, p, t0, t1):
-    """The instants in (t0, t1) where a stiffness of ``model`` jumps in time."""
-    s = model.symbolic
-    if not s.jump_expr.size2():
-        return []
-    import casadi as ca
-
-    J = np.array(ca.Function("J", [s.param], [s.jump_expr])(p))
-    out = []
-    for rate, c, ph in J.T:
-        lo, hi = sorted((c + rate * t0, c + rate * t1))
-        for m in range(int(np.ceil(lo / (2 * np.pi) - ph)), int(np.floor(hi / (2 * np.pi) - ph)) + 1):
-            t = (2 * np.pi * (m + ph) - c) / rate
-            if t0 < t < t1:
-                out.append(t)
-    return sorted(out)
+    """The instants in (t0, t1) where a stiffness of ``model`` jumps in time (its jumps in each period)."""
+    T = model.excitation_period(p)
+    return [k * T + t for k in range(int(np.floor(t0 / T)), int(np.ceil(t1 / T)) + 1)
+            for t in (0.0, *model.jump_times(p)) if t0 < k * T + t < t1]
 
 
 def flow(model, x0, p, t0, t1, u=None, rtol=1e-12, atol=1e-14):

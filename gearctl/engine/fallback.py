@@ -2,11 +2,10 @@
 compiler: the same pieces, events and tangents, the same numbers to rounding, far slower (a Python loop
 over the steps). See :mod:`gearctl.engine` for the method."""
 
-import math
-
 import numpy as np
 
 from gearctl.codegen import buffered
+from gearctl.model import jump_instants
 
 _MAX_EVENTS = 16
 
@@ -91,19 +90,7 @@ class Fallback:
         return x, q, S, events, 2
 
     def _jumps(self, p, T):
-        if not self.sizes["NJ"]:
-            return []
-        J = self._call("j", p)[0].reshape(3, -1, order="F")
-        out = []
-        for rate, c, ph in J.T:
-            if rate == 0:
-                continue
-            lo, hi = sorted((c, c + rate * T))
-            for m in range(math.ceil(lo / (2 * math.pi) - ph), math.floor(hi / (2 * math.pi) - ph) + 1):
-                tj = (2 * math.pi * (m + ph) - c) / rate
-                if 0 < tj < T:
-                    out.append(tj)
-        return sorted(out)
+        return jump_instants(self._call("j", p)[0], T) if self.sizes["NJ"] else []
 
     def run(self, lanes, N, K0, count, X, P, p_periods, U, S, nc, sens, lyap, logs, every, samples, quad, events,
             status):
