@@ -599,7 +599,7 @@ def build_parser():
     p.add_argument("--method", choices=["shooting", "collocation"], default="shooting",
                    help="shooting on the event-split RK4 map (default) or collocation split at the contacts")
     p.set_defaults(func=cmd_orbit)
-    p = sub.add_parser("control", help="design and verify a controller: stabilise a periodic orbit, or seed 002's laws")
+    p = sub.add_parser("control", help="design and verify a controller: stabilise a periodic orbit, or the laws of Wang et al. 2017")
     _common(p)
     p.add_argument("--method", required=True, choices=["dlqr", "place", "ogy", "periodic-lqr", "pyragas", "linear",
                                                         "nonlinear", "periodic-signal", "constant-load", "phase"])
@@ -607,7 +607,7 @@ def build_parser():
                    help="period multiple of the target orbit (phase: signal at Omega/N) (default 1)")
     p.add_argument("--gain", type=float, default=None, metavar="G",
                    help="dlqr/periodic-lqr: input weight R; place: pole radius; ogy: bound on the parameter "
-                        "change; pyragas: gain-grid half-width; seed 002 laws: their amplitude")
+                        "change; pyragas: gain-grid half-width; Wang et al. 2017 laws: their amplitude")
     p.add_argument("--holds", type=_count, default=None, metavar="M", help="held sub-intervals per period")
     p.add_argument("--actuation", metavar="NAME", default=None, help="ogy: the parameter changed (default Fm)")
     p.add_argument("--phase", type=float, default=0.0, metavar="PHI", help="phase method: phase, rad (default 0)")

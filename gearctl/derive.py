@@ -14,7 +14,7 @@ error :math:`e(t)`). With angles :math:`q = \theta` and
     D = \sum_s \tfrac12 c_s\dot\phi_s^2 + \sum_m \tfrac12 c_m\,\dot\delta_m^2,
 
 :math:`\phi_s = \theta_a - \theta_b` (shaft twist), :math:`\delta_m = r_{b1}\theta_1 - r_{b2}\theta_2 - e(t)`
-(mesh deflection along the line of action, seed 001 eq. 1), Lagrange's equations
+(mesh deflection along the line of action, Samani et al. 2021, eq. 1), Lagrange's equations
 
 .. math:: \frac{d}{dt}\frac{\partial T}{\partial\dot q} - \frac{\partial T}{\partial q}
           + \frac{\partial V}{\partial q} + \frac{\partial D}{\partial\dot q} = Q
@@ -60,7 +60,7 @@ class Derivation:
         Whether the rigid-body mode was removed (connection coordinates).
     absolute : casadi.Function
         ``(t, theta, omega, p, u) -> (thetadd, M)``: the equations in the absolute angles and the
-        mass matrix, for checking against hand-derived forms (seed 001 eq. 1).
+        mass matrix, for checking against hand-derived forms (Samani et al. 2021, eq. 1).
     model : Model
         The derived model, usable by every gearctl tool; its output is the first mesh's deflection.
     """

@@ -121,7 +121,7 @@ def simulate(model, params=None, *, x0=None, transient=300, periods=100, method=
     params : dict, optional
         Parameter overrides (checked against the admissible ranges).
     x0 : sequence, optional
-        Initial state; default the zero state (as in seed 002).
+        Initial state; default the zero state (as in Wang et al. 2017).
     transient, periods : int
         N periods discarded, then M kept.
     method : {"rk4", "cvodes", "scipy"}
