@@ -62,8 +62,8 @@ def shared_library(source, prefix="gearctl", flags=(), key=None):
     if key is None:
         source = source() if callable(source) else source
         key = source
-    size_flag = "-O1" if len(key) > _LARGE else "-O2"
-    digest = hashlib.sha256((key + size_flag + " ".join(flags) + ca.__version__).encode()).hexdigest()[:24]
+    # the optimisation level follows from the source, which the key determines
+    digest = hashlib.sha256((key + " ".join(flags) + ca.__version__).encode()).hexdigest()[:24]
     lib = cache_dir() / f"{prefix}_{digest}.so"
     if lib.exists():
         return lib

@@ -70,10 +70,11 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 from gearctl.codegen import buffered
-from gearctl.engine import Segments, along, engine
+from gearctl.engine import Segments, along
 from gearctl.errors import InputError, NumericalError
 from gearctl.floquet import floquet
 from gearctl.newton import AtParameters, NewtonOptions, NewtonResult, newton
+from gearctl.simulation import rk4_trajectory
 
 METHODS = ("shooting", "collocation")
 
@@ -728,14 +729,10 @@ class PeriodicOrbit:
 
 
 def _path(model, p, u, x0, transient, periods, steps):
-    """``(t, X)``: the engine's trajectory over ``periods`` periods after ``transient`` ones from ``x0``, sampled
-    ``gcd(steps, 64)`` times per period, time from the start of the kept periods."""
-    eng, spp = engine(model), math.gcd(steps, 64)
-    x = np.asarray(x0, float)
-    if transient:
-        x = eng.run(x, p, u, steps_per_period=steps, count=transient * steps).x[0]
-    run = eng.run(x, p, u, steps_per_period=steps, count=periods * steps, k0=transient * steps, every=steps // spp)
-    X = np.hstack([x[:, None], run.samples[0].T])
+    """``(t, X)``: :func:`gearctl.simulation.rk4_trajectory` sampled ``gcd(steps, 64)`` times per period, time
+    from the start of the kept periods (no output or RMS: a guess needs the states only)."""
+    spp = math.gcd(steps, 64)
+    X, _ = rk4_trajectory(model, p, np.asarray(x0, float), u, transient, periods, steps, spp)
     return model.excitation_period(p) * np.arange(X.shape[1]) / spp, X
 
 

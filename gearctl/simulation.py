@@ -160,7 +160,8 @@ def simulate(model, params=None, *, x0=None, transient=300, periods=100, method=
     T = model.excitation_period(p)
     if method == "rk4":
         steps_per_period = _check_int("steps_per_period", steps_per_period, 1)
-        xs, q, options = _run_rk4(model, p, x0, uv, transient, periods, steps_per_period, samples_per_period)
+        xs, q = rk4_trajectory(model, p, x0, uv, transient, periods, steps_per_period, samples_per_period)
+        options = {"steps_per_period": steps_per_period}
     else:
         xs, q, options = _run_adaptive(model, p, x0, uv, T, transient, periods, samples_per_period,
                                        method, rtol, atol)
@@ -177,7 +178,10 @@ def simulate(model, params=None, *, x0=None, transient=300, periods=100, method=
         elapsed_s=time.perf_counter() - started, states=tuple(model.state_names))
 
 
-def _run_rk4(model, p, x0, u, transient, periods, steps, samples):
+def rk4_trajectory(model, p, x0, u, transient, periods, steps, samples):
+    r"""``(X, q)``: the engine's states at ``samples`` instants per period over ``periods`` periods after
+    ``transient`` ones from ``x0`` (n x (periods samples + 1), the kept periods' start first) and
+    :math:`\int y^2 dt` over the kept periods. Raises :class:`NumericalError` when the transient blows up."""
     if steps % samples:
         raise InputError(f"steps_per_period ({steps}) must be a multiple of samples_per_period ({samples})")
     eng = engine(model)
@@ -187,8 +191,7 @@ def _run_rk4(model, p, x0, u, transient, periods, steps, samples):
         x = _finite(run.x[0], "the transient", model.name)
     run = eng.run(x[None], p[None], u[None], steps_per_period=steps, count=periods * steps, k0=transient * steps,
                   every=steps // samples)
-    xs = np.hstack([x[:, None], run.samples[0].T])
-    return xs, float(run.quad[0].sum()), {"steps_per_period": steps}
+    return np.hstack([x[:, None], run.samples[0].T]), float(run.quad[0].sum())
 
 
 def _run_adaptive(model, p, x0, u, T, transient, periods, samples, method, rtol, atol):
