@@ -4,7 +4,10 @@ One printer serves MATLAB, LaTeX and text: it walks the CasADi SX expression
 tree of each equation and writes it with a :class:`Syntax` table. The model is
 rebuilt for printing with named scalar symbols and with each dead zone kept
 as a call (``deadzone(d, b)`` / :math:`f_b(d)`) instead of its clip form, so
-the printed equations read like the paper's. The text form is gearctl's own
+the printed equations read like the paper's. In LaTeX a name is typeset by one rule,
+:func:`latex_name` (shared with the report): base symbol, the whole tail after ``_`` as its
+subscript, Greek names as Greek letters, ``_dot`` as a dot over the base symbol; ``ddt`` of a
+variable is the dot over its symbol, of an expression :math:`\frac{d}{dt}(\dots)`. The text form is gearctl's own
 equation language: it parses back into the same model (tested), and a model
 derived by :mod:`gearctl.model.derive` is written as a model file that way.
 
@@ -90,6 +93,9 @@ class Syntax:
         Symbol name to text.
     escape : callable
         A block's name inside the target text.
+    dot : callable, optional
+        A variable's name to its time derivative (LaTeX: the dot over the symbol); None:
+        the ``ddt`` call format.
     """
 
     binary: dict
@@ -98,6 +104,7 @@ class Syntax:
     constant: object
     name: object
     escape: object = staticmethod(lambda n: n)
+    dot: object = None
 
 
 _P_ADD, _P_MUL, _P_NEG, _P_POW, _P_ATOM, _P_CMP = 1, 2, 3, 4, 9, 0
@@ -109,17 +116,80 @@ def _num(v):
     return repr(float(v))
 
 
-def _latex_name(n):
-    if n in LATEX_NAMES:
-        return LATEX_NAMES[n]
-    if n in GREEK:
-        return "\\" + n
-    head = n.rstrip("0123456789")
-    if head != n and head:
-        return f"{_latex_name(head)}_{{{n[len(head) :]}}}"
-    if len(n) > 1 and n[0].isupper():
-        return f"{n[0]}_{{{n[1:]}}}"
-    return n if len(n) == 1 else rf"\mathrm{{{n}}}"
+_ACCENTS = {"dot": 1, "ddot": 2}
+_DOTS = {1: r"\dot", 2: r"\ddot", 3: r"\dddot"}
+
+
+def _latex_piece(piece):
+    """One part of a name: a Greek letter, a one-character or digit part as is, else upright."""
+    if piece in LATEX_NAMES:
+        return LATEX_NAMES[piece]
+    if piece in GREEK:
+        return "\\" + piece
+    if len(piece) == 1 or piece.isdigit():
+        return piece
+    return rf"\mathrm{{{piece}}}"
+
+
+def latex_name(name: str, dots: int = 0) -> str:
+    r"""A variable's name in LaTeX, by one rule shared by the LaTeX export and the report.
+
+    The rule: a name in :data:`LATEX_NAMES` is written as given there (``eps`` ->
+    :math:`\varepsilon`); a trailing ``_dot`` or ``_ddot`` is a time derivative, written as
+    a dot (two dots) over the base symbol only; the rest splits at its first ``_`` into a base
+    and a tail. The base's trailing digits join the subscript (``phi1`` -> :math:`\phi_{1}`);
+    a base that is a Greek name is the Greek letter, one letter stays itself, a capital and
+    more letters is the capital subscripted by the rest (``Fah`` -> :math:`F_{ah}`, the
+    convention of Wang et al. 2017), any other word is upright (``\mathrm``). The whole tail
+    is the subscript, its ``_``-separated parts written by the same rule and joined by commas
+    (``k_mesh`` -> :math:`k_{\mathrm{mesh}}`, ``omega_n`` -> :math:`\omega_{n}`,
+    ``phi1_dot`` -> :math:`\dot{\phi}_{1}`). Every ``_`` of a name is read by the rule, so
+    none is left for TeX to typeset as a stray subscript.
+
+    Parameters
+    ----------
+    name : str
+        The variable's name (an identifier).
+    dots : int
+        Further time derivatives to write over the base symbol (1 for the left-hand side
+        :math:`\dot x` of an equation of motion).
+
+    Returns
+    -------
+    str
+        The LaTeX.
+    """
+    for suffix, k in _ACCENTS.items():
+        if name.endswith("_" + suffix) and len(name) > len(suffix) + 1:
+            return latex_name(name[: -len(suffix) - 1], dots + k)
+    head, _, tail = ("", "", "") if name in LATEX_NAMES else name.partition("_")
+    stem = head.rstrip("0123456789")
+    sub = [head[len(stem) :]] if stem and stem != head else []
+    head = stem or head
+    if name in LATEX_NAMES:
+        base = LATEX_NAMES[name]
+    elif head in LATEX_NAMES:
+        base = LATEX_NAMES[head]
+    elif head in GREEK:
+        base = "\\" + head
+    elif len(head) == 1:
+        base = head
+    elif head[:1].isupper() and head[1:].isalpha() and head.isascii():
+        base, sub = head[0], [head[1:], *sub]
+    elif head:
+        base = rf"\mathrm{{{head}}}"
+    else:  # a name starting with "_"
+        base = r"\mathrm{\_}"
+    sub += [_latex_piece(q) for q in tail.split("_") if q]
+    if dots:
+        if "_" in base or "^" in base:  # a base with its own subscript (eps_alpha): dot it whole
+            base = "{" + base + "}"
+        base = (
+            f"{_DOTS[dots]}{{{base}}}"
+            if dots in _DOTS
+            else rf"\frac{{\mathrm{{d}}^{{{dots}}}{base}}}{{\mathrm{{d}}t^{{{dots}}}}}"
+        )
+    return f"{base}_{{{','.join(sub)}}}" if sub else base
 
 
 _FUNCS = ["sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "floor"]
@@ -222,10 +292,12 @@ LATEX = Syntax(
         "deadzone": "f_{{{1}}}\\left({0}\\right)",
         "deadzone_smooth": "f_{{{1},{2}}}\\left({0}\\right)",
         "ddt": "\\dot{{{0}}}",
+        "ddt_expr": "\\frac{{\\mathrm{{d}}}}{{\\mathrm{{d}}t}}\\left({0}\\right)",
         "block": "\\operatorname{{{name}}}\\left({args}\\right)",
     },
     constant=lambda v: _num(v) if v == int(v) else f"{v:.6g}",
-    name=_latex_name,
+    name=latex_name,
+    dot=lambda n: latex_name(n, 1),
     escape=lambda n: n.replace("_", "\\_"),
 )
 
@@ -306,6 +378,12 @@ def printable(model: Model, keep_blocks: bool = True) -> tuple[list, Any, Any, A
     return [ca.SX(e) for e in model.rhs(s)], ca.SX(model.output(s)), ca.SX(model.period(s)), s
 
 
+def _is_symbol(arg, calls):
+    """Whether a call's argument is one named variable (not an expression, not a call)."""
+    e = ca.SX(arg) if not isinstance(arg, (list, tuple)) else None
+    return e is not None and e.is_symbolic() and e.name() not in calls
+
+
 def to_code(expr: Any, syntax: Syntax, calls: dict | None = None) -> str:
     """Write the scalar SX ``expr`` in ``syntax``.
 
@@ -346,7 +424,13 @@ def to_code(expr: Any, syntax: Syntax, calls: dict | None = None) -> str:
                     else walk(ca.SX(a))[0]
                     for a in args
                 ]
-                fmt = syntax.calls.get(kind, syntax.calls["block"])
+                if kind == "ddt" and _is_symbol(args[0], calls) and syntax.dot is not None:
+                    return syntax.dot(ca.SX(args[0]).name()), _P_ATOM  # the dot on the symbol
+                if kind == "ddt" and not _is_symbol(args[0], calls):
+                    kind = "ddt_expr"  # a dot over a symbol only; d/dt of an expression
+                fmt = (
+                    syntax.calls.get(kind) or syntax.calls["ddt" if kind == "ddt_expr" else "block"]
+                )
                 return fmt.format(
                     *printed, name=syntax.escape(kind), args=", ".join(printed)
                 ), _P_ATOM
@@ -500,8 +584,8 @@ def latex(model: Model) -> str:
         Rows separated by ``\\\\``.
     """
     defs, eqs, out, period = equations(model, LATEX)
-    rows = [f"{_latex_name(n)} &= {e}" for n, e in defs]
-    rows += [f"\\dot{{{_latex_name(n)}}} &= {e}" for n, e in eqs]
+    rows = [f"{latex_name(n)} &= {e}" for n, e in defs]
+    rows += [f"{latex_name(n, 1)} &= {e}" for n, e in eqs]
     rows.append(f"y &= {out}, \\qquad T = {period}")
     return " \\\\\n".join(rows)
 

@@ -1,5 +1,6 @@
 """Exports against the model's own compiled functions: C (compiled and run), CasADi files, Octave, text."""
 
+import re
 import shutil
 import subprocess
 import sys
@@ -112,6 +113,8 @@ def test_text_and_latex_read_like_the_paper():
     assert "dv/dt = F + u - 2*zeta*v - k*deadzone(x, b)" in E.text(m)
     tex = E.latex(m)
     assert r"\dot{v} &= F + u - 2\,\zeta\,v - k\,f_{b}\left(x\right)" in tex
+    gears = E.latex(load_model("wang2017-gears"))
+    assert r"2\,\zeta\,v - k_{\mathrm{mesh}}\,f_{1}\left(x\right)" in gears
     assert r"T = \frac{2\,\pi}{\Omega}" in tex
 
 
@@ -286,3 +289,49 @@ def test_non_ascii_state_name_is_refused_where_it_is_code(tmp_path):
     )
     with pytest.raises(InputError, match=r"^export: states: field 'name' must be an identifier"):
         E.export(m, "matlab", tmp_path)
+
+
+# -- names in LaTeX: one rule for the export and the report -------------------------------------
+@pytest.mark.parametrize(
+    "name,tex",
+    [
+        ("k_mesh", r"k_{\mathrm{mesh}}"),  # the whole tail is the subscript (not k_m esh)
+        ("phi1_dot", r"\dot{\phi}_{1}"),  # Greek, digits to the subscript, the dot on phi only
+        ("x1_ddot", r"\ddot{x}_{1}"),
+        ("omega_n", r"\omega_{n}"),
+        ("c_gamma_alpha", r"c_{\gamma,\alpha}"),
+        ("I_eq", r"I_{\mathrm{eq}}"),
+        ("Fah", "F_{ah}"),  # Wang et al. 2017's F_ah
+        ("eps", r"\varepsilon"),
+        ("ks1", r"\mathrm{ks}_{1}"),  # a word upright, never italic letters k s
+        ("a__b", "a_{b}"),
+    ],
+)
+def test_latex_name_rule(name, tex):
+    assert E.latex_name(name) == tex
+    assert "_" not in tex.replace("_{", "")  # no underscore left for TeX to misread
+
+
+def test_latex_dot_goes_over_the_symbol_only():
+    """``\\dot`` over a whole expression (``\\dot{e_1 \\cos(\\Omega t)}``) once came out of the
+    four-dof train; it is d/dt of the expression now, and a state's derivative dots its symbol."""
+    from matplotlib.mathtext import MathTextParser
+
+    tex = E.latex(load_train("models/trains/four-dof.toml").model)
+    assert r"\ddot{\phi}_{1} &= " in tex and r"\dot{\phi}_{1} &= \dot{\phi}_{1}" in tex
+    assert r"\frac{\mathrm{d}}{\mathrm{d}t}\left(e_{1}\,\cos\left(\Omega\,t\right)\right)" in tex
+    dots = re.findall(r"\\d+ot\{([^{}]*(?:\{[^{}]*\}[^{}]*)*)\}", tex)
+    assert dots and all(re.fullmatch(r"\\?[A-Za-z]+|\{[^ ]+\}", d) for d in dots), dots
+    assert "mathrm{phi1_dot}" not in tex and "_dot" not in tex
+    parser = MathTextParser("path")
+    for row in tex.split(" \\\\\n"):
+        parser.parse("$" + row.replace("&", "") + "$")  # mathtext parses every row
+
+
+def test_latex_name_of_a_dotted_definition_parses():
+    from matplotlib.mathtext import MathTextParser
+
+    parser = MathTextParser("path")
+    for name in ["contact_ratio_dot", "Tg", "_x", "x_ddot_dot", "theta12_dot"]:
+        for dots in (0, 1, 2):
+            parser.parse("$" + E.latex_name(name, dots) + "$")
