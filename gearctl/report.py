@@ -12,8 +12,13 @@ declare them in a ``[report]`` table::
 
     [report]
     param = "Omega"          # the parameter swept and continued
-    values = [2.5, 0.5]      # from, to (the continuation starts at the first)
+    values = [2.5, 0.5]      # from, to of the sweep (and of the continuation by default)
+    continuation = [2.5, 1.1]  # optional: the continuation's own range (starts at the first)
     point = {Omega = 1.8}    # optional: parameter values of the single-point sections
+
+The continuation is followed for at most :data:`CONTINUATION_POINTS` points; a branch that
+runs off to that limit (up the unbounded resonance of a linear model, say) is shown only while
+its DTE stays within :data:`RESPONSE_BOUND` times the starting orbit's.
 """
 
 import html
@@ -80,12 +85,15 @@ class ReportSetup:
         Parameter values of the single-point sections (simulation, orbit, control).
     declared : bool
         Whether the model file declared ``param`` and ``values`` (else the fallback).
+    continuation : tuple of float
+        ``(start, stop)`` of the continuation: the declared ``continuation``, else ``values``.
     """
 
     param: str | None
     values: tuple = ()
     point: dict = field(default_factory=dict)
     declared: bool = False
+    continuation: tuple = ()
 
 
 def _fallback_param(model):
@@ -124,14 +132,47 @@ def report_setup(model, params=None) -> ReportSetup:
     """
     table = model.meta.get("report") or {}
     point = dict(table.get("point", {}))
+    cont = tuple(table.get("continuation", ()))
     if "param" in table and "values" in table:
-        return ReportSetup(table["param"], tuple(table["values"]), point, declared=True)
+        values = tuple(table["values"])
+        return ReportSetup(table["param"], values, point, True, cont or values)
     param = table.get("param") or _fallback_param(model)
     if param is None:
         return ReportSetup(None, (), point)
     v = model.parameter_dict(model.parameter_values(params))[param]
     values = tuple(table.get("values") or (1.4 * v, 0.28 * v))
-    return ReportSetup(param, values, point)
+    return ReportSetup(param, values, point, continuation=cont or values)
+
+
+def has_dead_zone(model) -> bool:
+    """Whether the model's equations have a dead zone (backlash) at all.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+
+    Returns
+    -------
+    bool
+        True when an equation calls ``backlash`` or ``deadzone`` (building blocks expanded).
+    """
+    from gearctl.model.export import printable
+
+    calls = printable(model, keep_blocks=False)[3].calls
+    return any(kind.startswith("deadzone") for kind, _ in calls.values())
+
+
+def _is_linear(model):
+    """Whether the model is linear in its state (:func:`gearctl.linear.linear_state` accepts it)."""
+    from gearctl import linear
+    from gearctl.errors import InputError
+
+    try:
+        linear.linear_state(model, model.parameter_values())
+    except InputError:
+        return False
+    return True
 
 
 def _table(rows, head):
@@ -181,7 +222,11 @@ def model_section(model, params, out) -> Section:
         f"<p>{html.escape(model.meta.get('description', ''))}</p>"
         f"<p><b>Equation.</b> <code>{html.escape(model.meta.get('equation', ''))}</code></p>"
         f"<p><b>Source.</b> {html.escape(model.meta.get('citation', ''))}</p>"
-        f"<p><b>Backlash.</b> {model.backlash} dead zone</p>"
+        + (
+            f"<p><b>Backlash.</b> {model.backlash} dead zone</p>"
+            if has_dead_zone(model)
+            else "<p><b>Backlash.</b> none: the equations are smooth in the state.</p>"
+        )
         + _table(rows, ["parameter", "value", "unit", "meaning", "source"])
     )
     if model.functions.signals.n_out():
@@ -258,8 +303,21 @@ def simulation_section(model, params, out) -> Section:
     return Section("Simulation", body, numbers)
 
 
+def _display(row):
+    r"""A LaTeX row for display: no alignment ``&``; ``\left(``/``\right)`` plain when no
+    fraction needs them tall (mathtext draws them too small around a single symbol)."""
+    from gearctl.typeset import plain_delimiters
+
+    row = row.replace("&", "")
+    return row if "\\frac" in row else plain_delimiters(row)
+
+
 def equations_section(model, params, out) -> Section:
-    """The equations of motion as gearctl derives and exports them, rendered from LaTeX.
+    """The equations of motion as gearctl derives and exports them, typeset as inline SVG.
+
+    The rows of :func:`gearctl.model.export.latex` (names by its
+    :func:`~gearctl.model.export.latex_name` rule) are typeset by :mod:`gearctl.typeset`:
+    vector outlines sized to the text, long rows broken into lines.
 
     Parameters
     ----------
@@ -275,20 +333,18 @@ def equations_section(model, params, out) -> Section:
     Section or None
         The section.
     """
-    from matplotlib.mathtext import math_to_image
-
     from gearctl.model.export import latex, text
+    from gearctl.typeset import equation_html
 
     rows = latex(model).split(" \\\\\n")
-    figs = []
-    for i, row in enumerate(rows):
-        name = f"equation_{i}.png"
-        math_to_image("$" + row.replace("&", "") + "$", str(out / name), dpi=110)
-        figs.append(f'<div><img src="{name}" alt="{html.escape(row)}"></div>')
+    eqs = "".join(equation_html(_display(row)) for row in rows)
+    zone = (
+        "; the dead zone of half-width b is written f<sub>b</sub>" if has_dead_zone(model) else ""
+    )
     body = (
-        "<p>Rendered from <code>gearctl export MODEL --format latex</code>; "
-        "the dead zone is written f<sub>b</sub>.</p>"
-        + "".join(figs)
+        f"<p>Rendered from <code>gearctl export {html.escape(model.name)} --format latex</code>"
+        f"{zone}.</p>"
+        + eqs
         + f"<details><summary>plain text</summary><pre>{html.escape(text(model))}</pre></details>"
     )
     return Section("Equations of motion", body, {"equations": len(rows)})
@@ -332,7 +388,8 @@ def orbit_section(model, params, out) -> Section:
     rows, numbers, orbits = [], {}, []
     for method in (Shooting(), Collocation()):
         try:
-            o = find_orbit(model, _at_point(model, params), method=method)
+            find_orbit(model, _at_point(model, params), method=method)  # compiles: warm-up
+            o = find_orbit(model, _at_point(model, params), method=method)  # timed warm
         except NumericalError as exc:
             rows.append((method.name, "not found", str(exc), "", "", ""))
             continue
@@ -346,7 +403,7 @@ def orbit_section(model, params, out) -> Section:
         "fixes it) by single shooting on the event-split RK4 map (256 steps per period) and by "
         "Gauss-Legendre collocation (degree 4, 60 intervals, mesh split at the contact/separation "
         "instants). Multipliers from the exact monodromy; the Liouville error is "
-        "|det M - exp(&int; tr J dt)|.</p>"
+        "|det M - exp(&int; tr J dt)|. Times are of a second, warm run (the first compiles).</p>"
         + _table(
             rows,
             ["method", "x(0)", "Floquet multipliers", "stability", "Liouville error", "time (s)"],
@@ -414,6 +471,12 @@ def sweep_section(model, params, out) -> Section:
         f"{html.escape(model.name)} --param {html.escape(name)} --start fresh</code>). Period "
         "detection up to 32 at relative tolerance 1e-6; chaos when the largest Lyapunov exponent "
         "exceeds 0.002.</p>"
+        + (
+            "<p>The model is linear: a positive exponent here is no chaos but a response that "
+            "grows without bound, a parametric instability zone of the stability chart below.</p>"
+            if _is_linear(model)
+            else ""
+        )
         + _numbers(numbers)
         + _table(rows, [f"{name} bracket", "change of response"])
         + _figure("sweep_bifurcation.png", f"Stroboscopic DTE samples against {name}")
@@ -560,6 +623,9 @@ def geometry_section(model, params, out) -> Section | None:
 def control_section(model, params, out) -> Section:
     """The period-1 orbit stabilised by a dlqr design on the linearised period map.
 
+    An orbit that is stable already is said to be so; the section then shows what the
+    controller does to it (a faster return), not a stabilisation.
+
     Parameters
     ----------
     model : Model
@@ -595,19 +661,40 @@ def control_section(model, params, out) -> Section:
         "closed-loop multipliers (nonlinear loop)": format_multipliers(
             res.closed_loop_multipliers, 5, 2
         ),
+        "open-loop stable": bool(res.target.floquet.stable),
         "stabilised": res.stabilized,
         "final distance": res.final_distance,
         "u RMS": res.control_rms,
         "u peak": res.control_max,
         "time (s)": res.elapsed_s,
     }
+    if res.target.floquet.stable:
+        lead = (
+            "<p>The period-1 orbit is already stable (largest open-loop multiplier "
+            f"{abs(res.open_loop_multipliers).max():.4g}), so no controller is needed to keep "
+            "it. A controller can only make the return to it faster (largest closed-loop "
+            f"multiplier {abs(res.closed_loop_multipliers).max():.4g}); shown here with a "
+            "correction force "
+        )
+    else:
+        lead = (
+            f"<p>The period-1 orbit ({res.target.floquet.stability}) stabilised by a correction "
+            "force "
+        )
     body = (
-        f"<p>The period-1 orbit ({res.target.floquet.stability}) stabilised by a correction force "
-        "held over each period, u_k = -K (x(kT) - x*(0)), K from <code>control.dlqr</code> (Q = I, "
+        lead
+        + "held over each period, u_k = -K (x(kT) - x*(0)), K from <code>control.dlqr</code> (Q = I, "
         "R = 1) on the period map linearised with its input, (Phi, Gamma); the run starts 2 % off "
         f"the orbit (<code>gearctl control {html.escape(model.name)} --method dlqr</code>; other "
         "designs: place, ogy, periodic-lqr, pyragas, and the laws of Wang et al. 2017).</p>"
-        + _numbers(numbers, ".4g")
+        + _numbers(
+            {
+                k: v
+                for k, v in numbers.items()
+                if k != "stabilised" or not res.target.floquet.stable
+            },
+            ".4g",
+        )
         + _figure(
             "control_before_after.png",
             "Before: the uncontrolled attractor. After: the controlled run's "
@@ -643,13 +730,19 @@ def continuation_section(model, params, out) -> Section:
     setup = report_setup(model, params)
     if setup.param is None:
         return Section("Continuation", "<p>The model has no parameter to continue in.</p>", {})
-    name, (start, stop) = setup.param, setup.values
+    from gearctl.bifurcation.options import ContinuationOptions
+
+    name, (start, stop) = setup.param, setup.continuation
+    opts = ContinuationOptions(max_points=CONTINUATION_POINTS)
     try:
-        st = study(model, name, (start, stop), params, method=Shooting(steps_per_period=128))
+        st = study(
+            model, name, (start, stop), params, method=Shooting(steps_per_period=128), options=opts
+        )
     except NumericalError as exc:
         return Section("Continuation", f"<p>No branch: {html.escape(str(exc))}</p>", {})
-    br = st.branch
-    plots.save(plots.branch_plot(st.branches), out / "continuation_branch.png")
+    br, cut = _bounded(st.branch)
+    branches = [br] + list(st.branches[1:])
+    plots.save(plots.branch_plot(branches), out / "continuation_branch.png")
     plots.save(plots.branch_multipliers_plot(br), out / "continuation_multipliers.png")
     rows = [
         (
@@ -662,11 +755,24 @@ def continuation_section(model, params, out) -> Section:
         for s in br.special_points
     ]
     numbers = {f"{s.type} {i + 1} ({name})": s.value for i, s in enumerate(br.special_points)}
-    numbers.update({"points": len(br.points), "continuation time (s)": br.elapsed_s})
+    numbers.update({"points": len(st.branch.points), "continuation time (s)": st.branch.elapsed_s})
+    declared = (
+        "the model's declared range"
+        if "continuation" in (model.meta.get("report") or {})
+        else "the report's range"
+    )
+    ran_off = (
+        f" The branch climbs without bound near {html.escape(name)} = {cut:.5g} (DTE above "
+        f"{RESPONSE_BOUND:g} times the starting orbit's): it is shown up to there."
+        if cut is not None
+        else ""
+    )
     body = (
         "<p>Pseudo-arclength continuation of the period-1 orbit (shooting, 128 event-split RK4 "
-        f"steps per period, exact backlash) from {html.escape(name)} = {start:g} to {stop:g}: "
-        f"{len(br.points)} points in {br.elapsed_s:.2f} s, end: {html.escape(br.end_reason)}. "
+        f"steps per period{', exact backlash' if has_dead_zone(model) else ''}) from "
+        f"{html.escape(name)} = {start:g} to {stop:g} ({declared}): "
+        f"{len(st.branch.points)} points in {st.branch.elapsed_s:.2f} s, end: "
+        f"{html.escape(st.branch.end_reason)}.{ran_off} "
         f"Folds (LP, multiplier +1) and period doublings (PD, -1) located to 1e-10 in {name}.</p>"
         + _table(rows, ["type", name, "DTE max", "precision", "multipliers"])
         + _figure(
@@ -677,6 +783,36 @@ def continuation_section(model, params, out) -> Section:
         + _figure("continuation_multipliers.png", "Floquet multipliers along the branch")
     )
     return Section("Continuation", body, numbers)
+
+
+CONTINUATION_POINTS = 400
+"""Most points of the report's continuation (a bound on its time)."""
+
+RESPONSE_BOUND = 10.0
+"""A branch whose DTE grows past this many times the starting orbit's is shown only up to there."""
+
+
+def _bounded(branch):
+    """A branch that ran to :data:`CONTINUATION_POINTS` cut before its first point whose DTE
+    exceeds :data:`RESPONSE_BOUND` times the starting orbit's, and the parameter value there
+    (None: not cut; a branch that ended otherwise is kept whole)."""
+    import dataclasses
+
+    pts = branch.points
+    if branch.end_reason != "maximum number of points":
+        return branch, None
+    scale = max(abs(pts[0].y_max), abs(pts[0].y_min), 1e-300)
+    over = [
+        i for i, q in enumerate(pts) if max(abs(q.y_max), abs(q.y_min)) > RESPONSE_BOUND * scale
+    ]
+    if not over or over[0] < 2:
+        return branch, None
+    k = over[0]
+    return dataclasses.replace(
+        branch,
+        points=pts[:k],
+        special_points=[q for q in branch.special_points if q.index < k],
+    ), float(pts[k].value)
 
 
 SECTIONS = [
@@ -694,10 +830,10 @@ SECTIONS = [
 
 _STYLE = """body{font-family:sans-serif;max-width:960px;margin:2em auto;color:#222}
 table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:3px 8px;font-size:90%}
-figure{margin:1em 0}img{max-width:100%}figcaption{font-size:85%;color:#555}code{background:#f4f4f4}"""
+figure{margin:1em 0}img{max-width:100%}.eq{margin:.6em 0;font-size:110%}figcaption{font-size:85%;color:#555}code{background:#f4f4f4}"""
 
 
-def write_report(model, params, out) -> Path:
+def write_report(model, params, out, progress=None) -> Path:
     """Run every section and write ``out/index.html`` and ``out/report.json``.
 
     Parameters
@@ -708,6 +844,9 @@ def write_report(model, params, out) -> Path:
         Parameter values overriding the model's defaults.
     out : str or Path
         The folder to write (created if needed).
+    progress : callable, optional
+        ``progress(done, total)`` after each section (``total`` = ``len(SECTIONS)``); the
+        command line passes a :class:`gearctl.progress.ProgressBar`.
 
     Returns
     -------
@@ -718,7 +857,15 @@ def write_report(model, params, out) -> Path:
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    sections = [s for s in (section(model, params, out) for section in SECTIONS) if s is not None]
+    sections = []
+    if progress is not None:
+        progress(0, len(SECTIONS))
+    for i, section in enumerate(SECTIONS):
+        result = section(model, params, out)
+        if result is not None:
+            sections.append(result)
+        if progress is not None:
+            progress(i + 1, len(SECTIONS))
     parts = [f"<h2>{html.escape(s.title)}</h2>{s.body}" for s in sections]
     page = (
         f"<!doctype html><html><head><meta charset='utf-8'><title>gearctl report: {model.name}"

@@ -156,8 +156,9 @@ def _stochastic(table, parameters, where):
 
 
 def _report(table: dict, parameters: list, where: str) -> dict:
-    """The ``[report]`` table: ``param``, its ``values = [start, stop]``, a ``point`` (values)."""
-    check_keys(table, {"param", "values", "point"}, where)
+    """The ``[report]`` table: ``param``, its ``values = [start, stop]``, the ``continuation``
+    range ``[start, stop]`` (default ``values``), a ``point`` (values)."""
+    check_keys(table, {"param", "values", "continuation", "point"}, where)
     names = {q.name for q in parameters}
     out = {}
     if "param" in table:
@@ -169,6 +170,11 @@ def _report(table: dict, parameters: list, where: str) -> dict:
         if not isinstance(values, list) or len(values) != 2 or values[0] == values[1]:
             raise InputError(f"{where}: values must be [start, stop], two different numbers")
         out["values"] = [number({"v": v}, "v", f"{where}.values", None) for v in values]
+    if "continuation" in table:
+        values = table["continuation"]
+        if not isinstance(values, list) or len(values) != 2 or values[0] == values[1]:
+            raise InputError(f"{where}: continuation must be [start, stop], two different numbers")
+        out["continuation"] = [number({"v": v}, "v", f"{where}.continuation", None) for v in values]
     point = table.get("point", {})
     for name in point:
         if name not in names:
