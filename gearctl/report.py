@@ -116,7 +116,8 @@ def report_setup(model, params=None) -> ReportSetup:
 
     Without a declaration the parameter is the first one the excitation period depends on
     (the mesh frequency; else the first with a nonzero default) and its range runs from 1.4
-    down to 0.28 times its value.
+    down to 0.28 times its value. The continuation runs over the table's ``continuation``
+    range when it declares one, else over the same range as the sweep.
 
     Parameters
     ----------
