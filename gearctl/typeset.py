@@ -2,8 +2,9 @@ r"""Equations for the report as inline SVG: vector glyph outlines sized in ``em`
 
 A formula in LaTeX (the rows of :func:`gearctl.model.export.latex`) is laid out by
 matplotlib's mathtext into glyph outlines (:class:`matplotlib.textpath.TextPath`) and written
-as one SVG ``<path>``. Its ``viewBox`` is the exact extent of the outlines plus a margin, so
-no glyph (the numerator of :math:`2\pi/\Omega`, a descender) is cut; its width, height and
+as one SVG ``<path>``. Its ``viewBox`` holds every outline point (Bezier control points
+too) plus a margin, so no glyph (the numerator of :math:`2\pi/\Omega`, a descender) is
+cut; its width, height and
 vertical offset are given in ``em`` of the font size the outlines were drawn at, so the
 formula is as large as the text around it on any screen, and its baseline sits on the line's.
 
@@ -13,6 +14,7 @@ piece typeset on its own line. Delimiters sized by ``\left``/``\right`` become p
 a broken row, since their pairs may fall on different lines.
 """
 
+import functools
 import html
 import re
 
@@ -21,6 +23,10 @@ SIZE = 10.0
 
 PAD = 0.12
 """Margin around the outlines, in em."""
+
+FILL = 0.95
+"""A broken line is filled to this fraction of the widest line (the sum of its pieces' widths
+estimates its width; the margin covers the spacing mathtext adds between them)."""
 
 
 def _path(tex: str):
@@ -45,8 +51,30 @@ def width_em(tex: str) -> float:
     float
         Its width, in em.
     """
-    ext = _path(tex).get_extents()
-    return float(ext.width) / SIZE
+    return _width(tex)
+
+
+@functools.lru_cache(maxsize=1024)
+def _width(tex):
+    """The advance width of the layout (no outlines built: a parse only)."""
+    import matplotlib
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.mathtext import MathTextParser
+
+    with matplotlib.rc_context({"mathtext.fontset": "cm"}):
+        width = MathTextParser("path").parse(f"${tex}$", 72, FontProperties(size=SIZE))[0]
+    return float(width) / SIZE
+
+
+def _extent(path):
+    """(x0, y0, x1, y1) of the outlines' vertices and control points: a box that holds every
+    curve (a Bezier curve lies in the hull of its control points)."""
+    from matplotlib.path import Path
+
+    codes = path.codes
+    v = path.vertices if codes is None else path.vertices[codes != Path.CLOSEPOLY]
+    (x0, y0), (x1, y1) = v.min(axis=0), v.max(axis=0)
+    return float(x0), float(y0), float(x1), float(y1)
 
 
 def _d(path) -> str:
@@ -86,10 +114,10 @@ def svg(tex: str, label: str | None = None) -> str:
         :data:`PAD`, ``vertical-align`` putting its baseline on the text's.
     """
     path = _path(tex)
-    ext = path.get_extents()
+    ex0, ey0, ex1, ey1 = _extent(path)
     pad = PAD * SIZE
-    x0, x1 = ext.x0 - pad, ext.x1 + pad
-    y0, y1 = min(ext.y0, 0.0) - pad, ext.y1 + pad  # y up; the box keeps the baseline
+    x0, x1 = ex0 - pad, ex1 + pad
+    y0, y1 = min(ey0, 0.0) - pad, ey1 + pad  # y up; the box keeps the baseline
     w, h = x1 - x0, y1 - y0
     alt = html.escape(label if label is not None else tex)
     return (
@@ -157,17 +185,20 @@ def wrap(tex: str, max_em: float = 40.0) -> list[str]:
     -------
     list of str
         The lines (one: ``tex`` unchanged, when it fits). A piece that alone is wider than
-        ``max_em`` stays one line.
+        ``max_em`` stays one line. Each piece is measured once: the lines are filled by the
+        sum of their pieces' widths, to :data:`FILL` of ``max_em``.
     """
-    if width_em(tex) <= max_em:
+    pieces = _breaks(plain_delimiters(tex))
+    widths = [width_em(p) for p in pieces]  # short parses; a line's width is about their sum
+    if len(pieces) < 2 or sum(widths) <= max_em:
         return [tex]
-    lines, line = [], ""
-    for piece in _breaks(plain_delimiters(tex)):
-        if line and width_em(line + piece) > max_em:
+    lines, line, used = [], "", 0.0
+    for piece, w in zip(pieces, widths):
+        if line and used + w > FILL * max_em:
             lines.append(line.rstrip())
-            line = piece.lstrip()
+            line, used = piece.lstrip(), w
         else:
-            line += piece
+            line, used = line + piece, used + w
     lines.append(line.rstrip())
     return lines
 
