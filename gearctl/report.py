@@ -280,8 +280,11 @@ def simulation_section(model, params, out) -> Section:
     """
     from gearctl import plots
     from gearctl.simulation import simulate
+    from gearctl.sweeps.analysis import detect_period
 
     sim = simulate(model, _at_point(model, params), transient=300, periods=100)
+    period = detect_period(sim.poincare)
+    response = f"period {period}" if period else "no period up to 32 (long-period or chaotic)"
     plots.save(plots.time_series_plot(sim), out / "time_series.png")
     plots.save(plots.phase_portrait_plot(sim), out / "phase_portrait.png")
     numbers = {
@@ -290,11 +293,14 @@ def simulation_section(model, params, out) -> Section:
         "DTE max": sim.y_range[1],
         "spread of the last 32 Poincare samples": float(np.ptp(sim.poincare[0, -32:])),
         "simulation time (s)": sim.elapsed_s,
+        "response period (T)": period,
     }
     o = sim.options
     body = (
         f"<p>{o['transient']} transient + {o['periods']} kept periods from the zero state, "
-        f"{sim.method} with {o['steps_per_period']} steps per period.</p>"
+        f"{sim.method} with {o['steps_per_period']} steps per period. The response at this "
+        f"point: <b>{response}</b> (the Poincare samples repeat every {period or '-'} periods; "
+        "detection at relative tolerance 1e-6).</p>"
         + _numbers(numbers)
         + _figure("time_series.png", "DTE over the last 10 periods, samples at t = kT marked")
         + _figure(

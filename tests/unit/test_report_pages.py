@@ -166,3 +166,16 @@ def test_report_command_draws_a_bar_on_stderr(tmp_path, monkeypatch, capsys):
     out, err = capsys.readouterr()
     assert code == 0 and "report wang2017 [" in err and "1/1" in err
     assert set(json.loads(out)) == {"model", "index"}  # stdout: the one JSON object
+
+
+def test_simulation_says_what_the_response_is(tmp_path):
+    """The default Omega = 1.8 was labelled the paper's chaotic example; the page shows period 12."""
+    from gearctl.simulation import simulate
+    from gearctl.sweeps.analysis import detect_period
+
+    sec = R.simulation_section(load_model("wang2017"), {}, tmp_path)
+    sim = simulate(load_model("wang2017"), {}, transient=300, periods=100)
+    x = sim.poincare[0, -24:]
+    assert np.abs(x[12:] - x[:12]).max() < 1e-6 and np.ptp(x[:12]) > 1e-3  # period 12 indeed
+    assert detect_period(sim.poincare) == 12
+    assert sec.numbers["response period (T)"] == 12 and "<b>period 12</b>" in sec.body
