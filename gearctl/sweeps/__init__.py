@@ -25,7 +25,8 @@ Where things live
         :class:`SweepPlan`: chains, sweep order, rounds, parameter columns.
     :mod:`~gearctl.sweeps.analysis`
         Period detection (:func:`detect_period`), Lyapunov exponents by the QR method of
-        Benettin et al. (1980) and Wolf et al. (1985) (:func:`lyapunov_spectrum`), RMS, and
+        Benettin et al. (1980) and Wolf et al. (1985) (:func:`lyapunov_spectrum`) with their
+        finite-time uncertainty (:func:`finite_time_lyapunov`), RMS, and
         :func:`classify_response`.
     :mod:`~gearctl.sweeps.noise`
         Truncated-Gaussian parameter perturbations per excitation period
@@ -50,8 +51,10 @@ transmission system with stochastic perturbation. Mechanika.
 
 from gearctl.sweeps.analysis import (
     KINDS,
+    FiniteTimeLyapunov,
     classify_response,
     detect_period,
+    finite_time_lyapunov,
     lyapunov_spectrum,
     rms_from_quadrature,
 )
@@ -67,12 +70,14 @@ __all__ = [
     "DIRECTIONS",
     "KINDS",
     "STARTS",
+    "FiniteTimeLyapunov",
     "SweepOptions",
     "SweepPlan",
     "SweepPoint",
     "SweepResult",
     "classify_response",
     "detect_period",
+    "finite_time_lyapunov",
     "lyapunov_spectrum",
     "perturbed_parameters",
     "rms_from_quadrature",

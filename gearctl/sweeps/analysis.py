@@ -25,6 +25,17 @@ Lyapunov exponents (:func:`lyapunov_spectrum`)
     through the event-split RK4 steps (:mod:`gearctl.sweeps.executor`) is the tangent
     dynamics to the integrator's accuracy.
 
+Finite-time uncertainty (:func:`finite_time_lyapunov`)
+    An exponent from :math:`M` kept periods is a finite-time estimate. From the logarithms
+    :math:`\ell_k = \ln|R_k[i,i]|` of each period (or of each segment of a few periods),
+    the running estimate :math:`\lambda(m) = \sum_{k\le m}\ell_k / \sum_{k\le m}T_k` shows
+    its convergence, and the standard error over :math:`B` contiguous blocks,
+    :math:`s_B/\sqrt{B}` with :math:`s_B` the sample standard deviation of the block
+    exponents (the batch-means estimate of a time average's error; Flyvbjerg & Petersen
+    1989), its uncertainty, valid when a block is long compared with the correlation time of
+    :math:`\ell_k`. The spread of :math:`\lambda(m)` over the last half of the run is a
+    second, cruder measure.
+
 RMS (:func:`rms_from_quadrature`)
     :math:`\sqrt{\int y^2\,dt / \sum_k T_k}` over the kept periods, from the quadrature of
     :math:`y^2` integrated alongside the state.
@@ -46,13 +57,19 @@ Benettin, G., Galgani, L., Giorgilli, A., Strelcyn, J.-M. (1980). Lyapunov chara
 exponents for smooth dynamical systems and for Hamiltonian systems; a method for computing
 all of them. Meccanica 15, 9-30.
 
+Flyvbjerg, H., Petersen, H. G. (1989). Error estimates on averages of correlated data.
+J. Chem. Phys. 91, 461-466.
+
 Wolf, A., Swift, J. B., Swinney, H. L., Vastano, J. A. (1985). Determining Lyapunov
 exponents from a time series. Physica D 16, 285-317.
 """
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
+
+from gearctl.errors import InputError
 
 KINDS = ("periodic", "long-period", "quasi-periodic", "chaotic", "failed")
 """The values of :attr:`SweepPoint.kind <gearctl.sweeps.SweepPoint.kind>`."""
@@ -157,3 +174,92 @@ def rms_from_quadrature(quadrature: np.ndarray, durations: np.ndarray) -> float:
         :math:`\sqrt{\sum_k \int y^2\,dt / \sum_k T_k}` (negative round-off clipped to 0).
     """
     return math.sqrt(max(float(np.sum(quadrature)), 0.0) / float(np.sum(durations)))
+
+
+@dataclass(frozen=True)
+class FiniteTimeLyapunov:
+    """A Lyapunov exponent from a finite run, with its convergence and uncertainty.
+
+    Attributes
+    ----------
+    value : float
+        The exponent over the whole run, :math:`\\sum_k \\ell_k / \\sum_k T_k`.
+    periods : int
+        Number of segments (kept periods, or blocks of them) the run has.
+    stderr : float
+        Standard error from ``blocks`` contiguous blocks (NaN with fewer than 2 blocks).
+    blocks : int
+        Number of blocks behind ``stderr``.
+    block_values : ndarray, shape (blocks,)
+        The exponent of each block.
+    spread : float
+        ``max - min`` of the running estimate over the last half of the segments.
+    running : ndarray, shape (periods,)
+        The running estimate after each segment.
+    time : ndarray, shape (periods,)
+        The time at each segment's end (cumulative durations).
+    """
+
+    value: float
+    periods: int
+    stderr: float
+    blocks: int
+    block_values: np.ndarray
+    spread: float
+    running: np.ndarray
+    time: np.ndarray
+
+
+def finite_time_lyapunov(
+    log_r: np.ndarray, durations: np.ndarray, blocks: int = 10
+) -> FiniteTimeLyapunov:
+    r"""A Lyapunov exponent with its running estimate and finite-time uncertainty.
+
+    Parameters
+    ----------
+    log_r : array_like, shape (M,)
+        :math:`\ell_k = \ln|R_k[i,i]|` of one exponent :math:`i` for each segment
+        :math:`k` (a kept period, or a block of periods) of the QR method of Benettin et
+        al. (1980), in time order.
+    durations : array_like, shape (M,)
+        Each segment's duration :math:`T_k`.
+    blocks : int
+        Number of contiguous blocks for the batch-means standard error (Flyvbjerg &
+        Petersen 1989); the segments are split into ``blocks`` nearly equal groups.
+
+    Returns
+    -------
+    FiniteTimeLyapunov
+        ``value`` (the same number :func:`lyapunov_spectrum` gives for this exponent),
+        ``stderr`` :math:`= s_B/\sqrt{B}` over the block exponents
+        :math:`\sum_{k\in b}\ell_k/\sum_{k\in b}T_k`, ``spread`` of the running estimate over
+        the last half, and the running estimate itself.
+
+    Raises
+    ------
+    InputError
+        (a ``ValueError``) When the arrays differ in length, are empty, or ``blocks`` exceeds the segments.
+    """
+    ell = np.ravel(np.asarray(log_r, float))
+    T = np.ravel(np.asarray(durations, float))
+    if ell.size != T.size or not ell.size:
+        raise InputError(f"log_r and durations: {ell.size} and {T.size} segments (need equal, > 0)")
+    blocks = int(blocks)
+    if not 1 <= blocks <= ell.size:
+        raise InputError(f"blocks = {blocks}: need 1 <= blocks <= {ell.size} segments")
+    time = np.cumsum(T)
+    running = np.cumsum(ell) / time
+    parts = np.array_split(np.arange(ell.size), blocks)
+    values = np.array([ell[b].sum() / T[b].sum() for b in parts])
+    stderr = float(values.std(ddof=1) / math.sqrt(blocks)) if blocks > 1 else math.nan
+    half = running[ell.size // 2 :]
+    return FiniteTimeLyapunov(
+        value=float(running[-1]),
+        periods=int(ell.size),
+        stderr=stderr,
+        blocks=blocks,
+        block_values=values,
+        spread=float(half.max() - half.min()),
+        running=running,
+        time=time,
+    )
