@@ -191,12 +191,19 @@ def main():
             "ours: period > 1 at",
             "ours: chaos at",
             "chaotic values",
-            "largest exponent",
+            f"largest exponent ({kw['periods']} periods)",
         ],
         nf_rows,
     )
     poincare_table = markdown_table(
-        ["n_f", "omega/omega_n", "ours", "largest exponent", "DTE spread of the samples"], prows
+        [
+            "n_f",
+            "omega/omega_n",
+            "ours",
+            f"largest exponent ({kw['periods']} periods)",
+            "DTE spread of the samples",
+        ],
+        prows,
     )
 
     write(
@@ -215,6 +222,14 @@ carry documented stand-ins, case 2 with a 15 % larger STE as the paper states. O
 compared qualitatively: the mechanisms (super-harmonic and primary resonances with jumps, a larger response for
 case 2, period doubling and chaos growing with n_f) and not the values.
 
+**Mean load.** Tg = {base.defaults["Tg"]:g} is what the paper's Table 1 implies: Tg = T_1/(theta_b K_eq) =
+F/(k b) with the nominal torque 250 N m at the mean base radius (F = 3966 N), the mean mesh stiffness of the
+Tredgold-equivalent spur pair (ISO 6336: 4.75e8 N/m, potential-energy method: 4.50e8 N/m;
+`mesh_stiffness.md`) and b = 0.015 mm, Table 1's backlash, taken as theta_b, the half-width of the paper's
+eq. 7 dead zone: 0.56 (ISO) to 0.59 (PEM); 1.1-1.2 if the 0.015 mm were the whole play 2 theta_b, which the
+paper does not say. The static deflection is then 8.4-8.8 um against the 15 um half gap: the teeth stay in
+contact on average, as they must under a nominal load.
+
 ## Fig. 4 and Table 2: RMS difference of the two support positions (n_f = 0)
 
 {table2}
@@ -227,9 +242,10 @@ Paper: jumps at omega/omega_n = 0.2, 0.25, 0.34 and 0.5, of about 0.14 at 0.25 a
 long-support case up to 67.5 % higher. **Why ours differ:** the RMS level and the jump positions depend on the
 stiffness and STE harmonics, which are stand-ins here; our case 2 differs from case 1 only by the 15 % larger STE,
 while the paper's case 2 also has a different stiffness (GSOS, its Fig. 3), so our percentages measure the STE
-effect alone. Our RMS also contains the mean deflection (about 1 + Tg = 1.5 with the stand-in Tg = 0.5), so an
+effect alone. Our RMS also contains the mean deflection (about 1 + Tg = {1 + base.defaults["Tg"]:g} with Table 1's Tg), so an
 absolute difference is a small percentage; the paper's implied RMS levels (difference / percentage: 0.24 to
-0.98) point to a smaller mean load or to the mean being removed, which the paper does not say. The sign (case 2
+0.98) are below even the unit half gap, which a mean load that keeps the teeth in contact cannot give: they point
+to the mean being removed from the RMS, which the paper does not say. The sign (case 2
 larger) agrees at all four frequencies; the jumps come from the resonances of our stand-in stiffness and STE
 (the table below) rather than at the paper's four frequencies. (The paper's text puts its largest difference at
 0.33, its Table 2 at 0.25.)
