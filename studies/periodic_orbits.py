@@ -24,6 +24,7 @@ from gearctl.orbits import Collocation, Shooting, find_orbit  # noqa: E402
 from gearctl.simulation import simulate  # noqa: E402
 
 CHAOS = {"eps": 2.51, "Fm": 0.063, "Fah": 0.02, "zeta": 0.34, "Omega": 1.2}
+XTOL = 1e-12  # Brent's tolerance in the parameter: the location precision of a PD point
 SEC32 = {"Fm": 0.063, "Fah": 0.02, "zeta": 0.34, "Omega": 1.2}
 
 
@@ -121,9 +122,9 @@ def period_one_branch(model, name, values, base):
 def locate_pd(model, name, branch, base):
     """Parameter values where a real multiplier of the period-1 orbit crosses -1, by Brent's method."""
 
-    def g(v, guess):
+    def g(v, guess, steps=1024):
         o = find_orbit(
-            model, dict(base, **{name: v}), guess=guess, method=Shooting(steps_per_period=1024)
+            model, dict(base, **{name: v}), guess=guess, method=Shooting(steps_per_period=steps)
         )
         return (
             min(m.real for m in o.multipliers if abs(m.imag) < 1e-9) + 1
@@ -140,11 +141,15 @@ def locate_pd(model, name, branch, base):
             == (ob.floquet.stability == "period-doubling")
         ):
             continue
-        v = brentq(lambda x, oa=oa: g(x, oa), a, b, xtol=1e-7)
+        v = brentq(lambda x, oa=oa: g(x, oa), a, b, xtol=XTOL)
+        # the same zero at half the steps: event-split RK4 is of order 4, so the error at 1024 steps
+        # is about |v_1024 - v_512| / 15 (Richardson)
+        h = 1e-3 * (b - a)
+        v2 = brentq(lambda x, oa=oa: g(x, oa, 512), max(a, v - h), min(b, v + h), xtol=XTOL)
         coll = find_orbit(
             model, dict(base, **{name: v}), method=Collocation(intervals=80, degree=5), guess=oa
         )
-        found.append((v, coll))
+        found.append((v, coll, abs(v - v2) / 15.0))
     return found
 
 
@@ -172,7 +177,7 @@ def branch_figure(branch, name, pds, title):
         real = [m.real for m in mu if abs(m.imag) < 1e-9]
         bx.plot([v] * len(real), real, ".", color="C0" if o.stable else "C3", ms=4)
     for axis in (ax, bx):
-        for v, _ in pds:
+        for v, *_ in pds:
             axis.axvline(v, color="k", lw=0.6, ls="--")
     ax.axhline(1, color="k", lw=0.6)
     bx.axhline(-1, color="k", lw=0.6)
@@ -300,11 +305,26 @@ def main():
     plots.save(fig, out / "orbits_smoothing.png")
 
     pd_rows = [
-        ("Omega", f"{v:.5f}", fmt_mu(o.multipliers), f"{o.liouville_error:.1e}") for v, o in pds
+        (
+            "Omega",
+            f"{v:.10f}",
+            f"{XTOL:.0e}",
+            f"{d:.1e}",
+            fmt_mu(o.multipliers),
+            f"{o.liouville_error:.1e}",
+        )
+        for v, o, d in pds
     ]
     pd_rows += [
-        ("eps (§3.2)", f"{v:.5f}", fmt_mu(o.multipliers), f"{o.liouville_error:.1e}")
-        for v, o in pds_e
+        (
+            "eps (§3.2)",
+            f"{v:.10f}",
+            f"{XTOL:.0e}",
+            f"{d:.1e}",
+            fmt_mu(o.multipliers),
+            f"{o.liouville_error:.1e}",
+        )
+        for v, o, d in pds_e
     ]
     text = f"""# Periodic orbits of wang2017: unstable orbits, loss of stability, collocation accuracy
 
@@ -331,9 +351,13 @@ eps = 2.51), and none of its Poincare samples comes near the orbit.
 Natural stepping of the period-1 orbit along Omega (step {step}) and along eps (§3.2 values),
 each start from the previous orbit; the crossings of -1 are located by Brent's method on the
 smallest real multiplier + 1 (shooting at 1024 steps per period) and confirmed by collocation
-(degree 5, 80 intervals; its multipliers at the located point are listed).
+(degree 5, 80 intervals; its multipliers at the located point are listed). Two errors, kept apart:
+the *location precision* is Brent's tolerance in the parameter (how well the zero of the test function
+of this discretisation is found); the *discretisation error* is how far that zero lies from the exact
+orbit's, estimated by locating it again at 512 steps per period, |v_1024 - v_512|/15 (RK4 is of order 4;
+`continuation.md` measures it at 128-1024 steps).
 
-{markdown_table(["parameter", "period doubling at", "multipliers there (collocation)", "Liouville error"], pd_rows)}
+{markdown_table(["parameter", "period doubling at", "location precision", "discretisation error (1024 steps)", "multipliers there (collocation)", "Liouville error"], pd_rows)}
 
 Comparison with the paper (Wang et al. 2017; its values were read from bifurcation diagrams of a
 *stochastically perturbed* system simulated with ode45):
@@ -346,8 +370,8 @@ Comparison with the paper (Wang et al. 2017; its values were read from bifurcati
 The differences are expected and we cannot settle them from the paper: its equations
 are not recoverable from the published text, so wang2017 is a reconstruction (see the model file's notes); the paper's diagrams
 include noise on Omega, eps, zeta and Fm; and its "periodic 2 with a noisy disturbance" regions
-are read by eye. What the Floquet analysis adds is the *type* of each loss of stability, exact
-to 1e-9, and the unstable orbits inside the chaotic and long-period regimes.
+are read by eye. What the Floquet analysis adds is the *type* of each loss of stability, its location
+to the discretisation error above, and the unstable orbits inside the chaotic and long-period regimes.
 
 ![branch in Omega](orbits_branch_omega.png)
 ![branch in eps](orbits_branch_eps.png)
