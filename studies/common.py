@@ -33,3 +33,41 @@ def write(out, name, text):
     path.write_text(text.rstrip() + "\n", encoding="utf-8")
     print(f"wrote {path}")
     return path
+
+
+def period_logs(model, params, x0, transient, periods, steps, chunk=1):
+    """Per-segment logarithms ln|R_ii| of the QR method (Benettin et al. 1980) on the engine.
+
+    ``x0`` is one initial state per lane (rows); each lane runs ``transient`` periods, then
+    ``periods`` more in segments of ``chunk`` periods, the orthonormal tangent frame carried
+    from one engine call to the next, so that the segments' sums add up to the one-call
+    exponent (``tests/verification/test_lyapunov.py``). Returns ``(logs, T)``: an array of shape
+    (periods // chunk, lanes, n) and the segment duration.
+    """
+    import numpy as np
+
+    from gearctl.engine import engine
+
+    eng = engine(model)
+    x = np.atleast_2d(np.asarray(x0, float))
+    lanes, n = x.shape
+    pv = np.asarray(model.parameter_values(dict(model.defaults, **params)), float)
+    p = np.ascontiguousarray(np.broadcast_to(pv, (lanes, pv.size)))
+    x = eng.run(x, p, steps_per_period=steps, count=transient * steps).x
+    S = np.broadcast_to(np.eye(n), (lanes, n, n)).copy()
+    out = []
+    for k in range(periods // chunk):
+        r = eng.run(
+            x,
+            p,
+            steps_per_period=steps,
+            count=chunk * steps,
+            k0=(transient + k * chunk) * steps,
+            tangent="x",
+            S0=S,
+            lyapunov=True,
+        )
+        x, S = r.x, r.tangent
+        out.append(r.logs.copy())
+    T = float(model.functions.period(pv))
+    return np.array(out), chunk * T

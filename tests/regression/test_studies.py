@@ -34,8 +34,13 @@ def chaos_control(md):
 
 def continuation(md):
     # Wang et al. 2017 section 3.3: P2 -> P1 at Omega = 2.0; our upper PD point is within 5 %
-    pd = float(_rows(md, "PD")[0][1])
-    assert abs(pd - 2.0) / 2.0 < 0.05 and pd == pytest.approx(1.92194814, abs=1e-6), pd
+    row = _rows(md, "PD")[0]
+    pd = float(row[1])
+    assert abs(pd - 2.0) / 2.0 < 0.05 and pd == pytest.approx(1.92194814, abs=1e-5), pd
+    # location precision (Brent's bracket) and discretisation error (step refinement) are two columns,
+    # the second of the size of RK4's h^4 error at 128 steps (quick), far above the first
+    precision, discretisation = float(row[2]), float(row[3])
+    assert precision <= 1e-9 and 1e-8 < discretisation < 1e-4, row
 
 
 def integrator_accuracy(md):
@@ -66,6 +71,13 @@ def samani2021_sweeps(md):
 def wang2017_sweeps(md):
     # Wang et al. 2017 Fig. 4: chaos at zeta = 0.001, P1 at zeta = 0.25 (with the noise)
     assert _rows(md, "0.001")[0][3] == "chaotic" and _rows(md, "0.25")[0][3] == "P1"
+    # section 3.2: the paper's P1 -> P2 (1.885) set beside the model's own PD point (continuation)
+    row = [r for r in _rows(md, "P1 -> P2") if r[1] == "1.885"][0]
+    assert "PD of the 1T orbit at 1.7468" in row[2], row
+    # the exponent at eps = 2.51 with its uncertainty, and Fig. 9a's Omega = 0.2 reproduced as P1
+    m = re.search(r"periods the four starts give\s+([\d.]+) \+- ([\d.]+)", md)
+    assert m and abs(float(m.group(1)) - 0.060) < 0.005 and 0 < float(m.group(2)) < 0.003, m
+    assert _rows(md, "0.2")[-1][2].startswith("P1"), _rows(md, "0.2")
 
 
 def zajicek2017_linear(md):
