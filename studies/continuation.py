@@ -23,6 +23,31 @@ from gearctl.orbits import Collocation, Shooting  # noqa: E402
 from gearctl.sweeps import sweep  # noqa: E402
 
 
+def discretisation_errors(model, branch, steps, quick):
+    """Each special point of ``branch`` located again at 128/256/512/1024 RK4 steps per period
+    (64..512 in ``--quick``), with its Richardson extrapolation (event-split RK4 is of order 4).
+
+    Returns, per special point in the branch's order, ``(values, extrapolated, error at steps,
+    observed order)``.
+    """
+    grid = (64, 128, 256, 512) if quick else (128, 256, 512, 1024)
+    found = {}
+    for n in grid:
+        b = continuation(model, "Omega", (2.5, 0.5), method=Shooting(steps_per_period=n))
+        for i, sp in enumerate(branch.special_points):
+            same = [q for q in b.special_points if q.type == sp.type]
+            found.setdefault(i, []).append(min(same, key=lambda q: abs(q.value - sp.value)).value)
+    out = []
+    for i, sp in enumerate(branch.special_points):
+        v = np.array(found[i])
+        extrapolated = v[-1] + (v[-1] - v[-2]) / 15.0
+        d = np.abs(np.diff(v))
+        order = float(np.log2(d[-2] / d[-1])) if d[-1] > 0 and d[-2] > 0 else float("nan")
+        at = v[grid.index(steps)] if steps in grid else sp.value
+        out.append((grid, v, extrapolated, abs(at - extrapolated), order))
+    return out
+
+
 def period_changes(res, direction):
     """Values between which the brute-force response's period changes (sweep order)."""
     pts = res.branch(direction)
@@ -49,7 +74,11 @@ def main():
         "# Continuation of periodic orbits: folds, period doublings, cascades",
         "",
         f"Shooting on the exact dead zone, {shoot.steps_per_period} event-split RK4 steps per period; "
-        "special points located to 1e-10 in the parameter (their `precision` column). "
+        "special points located by Brent's method on their test function to 1e-10 in the parameter. Two "
+        "different errors are kept apart: the *location precision* (the width of Brent's final bracket: how "
+        "well the zero of the test function of this discretisation is found) and the *discretisation "
+        "error* (how far that zero is from the exact orbit's, because of the RK4 steps per period; measured "
+        "by refining the steps and Richardson extrapolation). "
         "`--quick` (CI) uses coarser settings; the numbers below are from "
         + ("the quick run." if quick else "the full run."),
         "",
@@ -69,22 +98,56 @@ def main():
         transient=150 if quick else 300,
         periods=32 if quick else 64,
     )
+    t0 = time.perf_counter()
+    disc = discretisation_errors(wang, p1, shoot.steps_per_period, quick)
+    t_disc = time.perf_counter() - t0
     rows = [
         (
             s.type,
             f"{s.value:.10f}",
             f"{s.precision:.1e}",
+            f"{d[3]:.1e}",
+            f"{d[2]:.10f}",
+            f"{d[4]:.2f}",
             f"{s.y_max:.5f}",
             " ".join(f"{m.real:+.6f}{m.imag:+.6f}i" for m in s.multipliers),
         )
-        for s in p1.special_points
+        for s, d in zip(p1.special_points, disc)
+    ]
+    grid = disc[0][0] if disc else ()
+    refine = [
+        (s.type, *(f"{v:.10f}" for v in d[1]), f"{d[2]:.10f}")
+        for s, d in zip(p1.special_points, disc)
     ]
     lines += [
         "## wang2017: the period-1 branch in Omega (2.5 down to 0.5)",
         "",
         f"{len(p1.points)} points in {t_branch:.2f} s, end: {p1.end_reason}.",
         "",
-        markdown_table(["type", "Omega", "precision", "DTE max", "multipliers"], rows),
+        markdown_table(
+            [
+                "type",
+                "Omega",
+                "location precision",
+                f"discretisation error ({shoot.steps_per_period} steps)",
+                "Omega extrapolated (Richardson)",
+                "observed order",
+                "DTE max",
+                "multipliers",
+            ],
+            rows,
+        ),
+        "",
+        "Location precision: the final bracket of Brent's method in Omega (PD: the 1e-10 tolerance; LP: "
+        "the tangent's parameter component changes sign within a bracket near round-off). Discretisation "
+        f"error: the same branch continued at {', '.join(map(str, grid))} RK4 steps per period "
+        f"({t_disc:.1f} s), each special point extrapolated as v_N + (v_N - v_N/2)/15 from the two finest "
+        "(order 4; the observed order is log2 of the ratio of the last two differences), the error being "
+        f"|v_{shoot.steps_per_period} - extrapolated|. The located values are exact for the discretised "
+        "orbit to the location precision, but only to the discretisation error for the model; "
+        "quote the latter. The values at each step count:",
+        "",
+        markdown_table(["type", *(f"{n} steps" for n in grid), "extrapolated"], refine),
         "",
     ]
     rows = []

@@ -485,7 +485,7 @@ class labels depend on tolerances.
   or a noise-dominated response ("other": clouds wider than the tolerance near the primary resonance).
 - The paper's values come from its figures at an unknown resolution; the sweeps' from the grid above; the
   model's from continuation, to the location precision listed (the bracket's width in the parameter; its error
-  from the 256 RK4 steps per period is measured in `continuation.md`, about 1e-7 at a PD point).
+  from the 256 RK4 steps per period is measured in `continuation.md`, 2e-10 to 7e-9 at the PD and LP points of section 3.3).
 - Every exponent is quoted with the number of kept periods it comes from; clean exponents also with the
   standard error over 10 blocks of those periods (see the section on the exponent's convergence below).
 
