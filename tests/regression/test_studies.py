@@ -37,10 +37,11 @@ def continuation(md):
     row = _rows(md, "PD")[0]
     pd = float(row[1])
     assert abs(pd - 2.0) / 2.0 < 0.05 and pd == pytest.approx(1.92194814, abs=1e-5), pd
-    # location precision (Brent's bracket) and discretisation error (step refinement) are two columns,
-    # the second of the size of RK4's h^4 error at 128 steps (quick), far above the first
-    precision, discretisation = float(row[2]), float(row[3])
-    assert precision <= 1e-9 and 1e-8 < discretisation < 1e-4, row
+    # location precision (Brent's bracket) and discretisation error (step refinement) are two columns:
+    # the second is RK4's h^4 error at 128 steps (quick), far above the first, of observed order 4
+    precision, discretisation, order = float(row[2]), float(row[3]), float(row[5])
+    assert precision <= 1e-9 and 10 * precision < discretisation < 1e-5, row
+    assert 3.5 < order < 4.5, row
 
 
 def integrator_accuracy(md):
