@@ -184,6 +184,19 @@ def main():
         for w in POINCARE_AT:
             q = next(q for q in diagrams[nf].points if abs(q.value - w) < 1e-9)
             prows.append((f"{nf:g}", w, q.label, f"{q.lyapunov:.4f}", f"{np.ptp(q.dte):.4g}"))
+    periodic = [r[0] for r in nf_rows if r[2] == "none" and r[3] == "none"]
+    nf_verdict = (
+        f"n_f = {', '.join(periodic)}: periodic over the whole range, as in the paper"
+        + (" for n_f = 0 and 0.5" if len(periodic) >= 2 else "")
+        + "; "
+        if periodic
+        else "no n_f is periodic over the whole range (the paper: n_f = 0 and 0.5); "
+    ) + (
+        "n_f = 0.5: ours has period doubling and chaos windows (the table) "
+        "where the paper's Fig. 5b is periodic (a smaller ripple threshold for chaos in our stand-in)."
+        if "0.5" not in periodic
+        else "as in the paper."
+    )
     nf_table = markdown_table(
         [
             "n_f",
@@ -261,8 +274,9 @@ longer periods and quasi-periodic responses (exponent within +-0.002).
 
 {poincare_table}
 
-**Why ours differ:** the same stand-in coefficients; what should carry over is the trend (more ripple n_f, more
-period doubling and chaos) - compare the rows of the first table.
+**Where ours agree and differ, and why:** {nf_verdict} The remaining differences come from the same stand-in
+coefficients; what should carry over is the trend (more ripple n_f, more period doubling and chaos) - compare
+the rows of the first table.
 
 ![bifurcation](samani2021_fig5_bifurcation.png)
 ![Poincare n_f = 1](samani2021_fig6_poincare_nf1.png)
