@@ -558,7 +558,7 @@ WHY = {
             True,
             "the model's chaos starts at the accumulation of the period-doubling cascade of a second stable "
             "period-2 orbit (the period-2 branch folds twice, the LP points below, so two stable period-2 "
-            "orbits coexist from 1.683 to 1.793); the clean sweep goes from 'other' (periods 4, 8) to chaos "
+            "orbits coexist from 1.747 to 1.793); the clean sweep goes from 'other' (periods 4, 8) to chaos "
             "at 1.855-1.86, at the accumulation point, and its only direct P2 -> chaos change is at the "
             "other period-2 orbit's fold, 2.2951, where that orbit ends. In between (1.93-2.295) the zero "
             "start lands on that orbit: the chaotic attractor has vanished (presumably a crisis; no "
