@@ -184,6 +184,19 @@ def main():
         for w in POINCARE_AT:
             q = next(q for q in diagrams[nf].points if abs(q.value - w) < 1e-9)
             prows.append((f"{nf:g}", w, q.label, f"{q.lyapunov:.4f}", f"{np.ptp(q.dte):.4g}"))
+    periodic = [r[0] for r in nf_rows if r[2] == "none" and r[3] == "none"]
+    nf_verdict = (
+        f"n_f = {', '.join(periodic)}: periodic over the whole range, as in the paper"
+        + (" for n_f = 0 and 0.5" if len(periodic) >= 2 else "")
+        + "; "
+        if periodic
+        else "no n_f is periodic over the whole range (the paper: n_f = 0 and 0.5); "
+    ) + (
+        "n_f = 0.5: ours has period doubling and chaos windows (the table) "
+        "where the paper's Fig. 5b is periodic (a smaller ripple threshold for chaos in our stand-in)."
+        if "0.5" not in periodic
+        else "as in the paper."
+    )
     nf_table = markdown_table(
         [
             "n_f",
@@ -191,12 +204,19 @@ def main():
             "ours: period > 1 at",
             "ours: chaos at",
             "chaotic values",
-            "largest exponent",
+            f"largest exponent ({kw['periods']} periods)",
         ],
         nf_rows,
     )
     poincare_table = markdown_table(
-        ["n_f", "omega/omega_n", "ours", "largest exponent", "DTE spread of the samples"], prows
+        [
+            "n_f",
+            "omega/omega_n",
+            "ours",
+            f"largest exponent ({kw['periods']} periods)",
+            "DTE spread of the samples",
+        ],
+        prows,
     )
 
     write(
@@ -215,6 +235,14 @@ carry documented stand-ins, case 2 with a 15 % larger STE as the paper states. O
 compared qualitatively: the mechanisms (super-harmonic and primary resonances with jumps, a larger response for
 case 2, period doubling and chaos growing with n_f) and not the values.
 
+**Mean load.** Tg = {base.defaults["Tg"]:g} is what the paper's Table 1 implies: Tg = T_1/(theta_b K_eq) =
+F/(k b) with the nominal torque 250 N m at the mean base radius (F = 3966 N), the mean mesh stiffness of the
+Tredgold-equivalent spur pair (ISO 6336: 4.75e8 N/m, potential-energy method: 4.50e8 N/m;
+`mesh_stiffness.md`) and b = 0.015 mm, Table 1's backlash, taken as theta_b, the half-width of the paper's
+eq. 7 dead zone: 0.56 (ISO) to 0.59 (PEM); 1.1-1.2 if the 0.015 mm were the whole play 2 theta_b, which the
+paper does not say. The static deflection is then 8.4-8.8 um against the 15 um half gap: the teeth stay in
+contact on average, as they must under a nominal load.
+
 ## Fig. 4 and Table 2: RMS difference of the two support positions (n_f = 0)
 
 {table2}
@@ -227,9 +255,10 @@ Paper: jumps at omega/omega_n = 0.2, 0.25, 0.34 and 0.5, of about 0.14 at 0.25 a
 long-support case up to 67.5 % higher. **Why ours differ:** the RMS level and the jump positions depend on the
 stiffness and STE harmonics, which are stand-ins here; our case 2 differs from case 1 only by the 15 % larger STE,
 while the paper's case 2 also has a different stiffness (GSOS, its Fig. 3), so our percentages measure the STE
-effect alone. Our RMS also contains the mean deflection (about 1 + Tg = 1.5 with the stand-in Tg = 0.5), so an
+effect alone. Our RMS also contains the mean deflection (about 1 + Tg = {1 + base.defaults["Tg"]:g} with Table 1's Tg), so an
 absolute difference is a small percentage; the paper's implied RMS levels (difference / percentage: 0.24 to
-0.98) point to a smaller mean load or to the mean being removed, which the paper does not say. The sign (case 2
+0.98) are below even the unit half gap, which a mean load that keeps the teeth in contact cannot give: they point
+to the mean being removed from the RMS, which the paper does not say. The sign (case 2
 larger) agrees at all four frequencies; the jumps come from the resonances of our stand-in stiffness and STE
 (the table below) rather than at the paper's four frequencies. (The paper's text puts its largest difference at
 0.33, its Table 2 at 0.25.)
@@ -245,8 +274,9 @@ longer periods and quasi-periodic responses (exponent within +-0.002).
 
 {poincare_table}
 
-**Why ours differ:** the same stand-in coefficients; what should carry over is the trend (more ripple n_f, more
-period doubling and chaos) - compare the rows of the first table.
+**Where ours agree and differ, and why:** {nf_verdict} The remaining differences come from the same stand-in
+coefficients; what should carry over is the trend (more ripple n_f, more period doubling and chaos) - compare
+the rows of the first table.
 
 ![bifurcation](samani2021_fig5_bifurcation.png)
 ![Poincare n_f = 1](samani2021_fig6_poincare_nf1.png)
