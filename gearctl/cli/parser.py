@@ -3,12 +3,25 @@
 The types are argparse ``type=`` callables, so argparse reports a malformed value as
 ``error: argument --values: expected START:STOP:COUNT ...`` and ``--help`` shows the
 format. Nothing here imports the numerical stack: ``gearctl --version`` stays light.
+
+Two range forms, one parse function each, used by every option that takes them:
+
+* :func:`sampled_values` -- ``START:STOP:COUNT`` (COUNT values, both ends included, as
+  ``numpy.linspace``) or ``V1,V2,...``, wherever a list of values is sampled (``sweep
+  --values``, ``sweep --poincare-at``, ``stability --values/--values2``, ``continue --values2``);
+* :func:`interval` -- ``START:STOP`` wherever an interval is followed from START (``continue
+  --values``).
 """
 
 import argparse
 import math
+import re
 
 from gearctl import __version__, limits
+
+_NEGATIVE = re.compile(r"^-\.?\d")
+"""An argument that starts like a negative number (``-1:2``, ``-0.5,0``, ``-1e-3``) is a value,
+never an option: gearctl has no option that starts with a digit."""
 
 
 class UsageError(Exception):
@@ -16,7 +29,16 @@ class UsageError(Exception):
 
 
 class Parser(argparse.ArgumentParser):
-    """An argument parser that raises :class:`UsageError` instead of exiting."""
+    """An argument parser that raises :class:`UsageError` instead of exiting, keeps the line
+    breaks of its description and epilog, and takes ``--values -1:2`` (a value starting with
+    ``-`` and a digit) as well as ``--values=-1:2``."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
+        # argparse takes only "-1" or "-1.5" for a negative number; a range or a list that
+        # starts with one would be read as an unknown option
+        self._negative_number_matcher = _NEGATIVE
 
     def error(self, message):
         raise UsageError(message)
@@ -71,8 +93,16 @@ def diameters(text):
     return (values * 2)[:2]
 
 
-def sweep_values(text):
-    """``START:STOP:COUNT`` (COUNT values, both ends included) or a comma-separated list."""
+SAMPLED = "START:STOP:COUNT"
+"""The sampled form: COUNT values from START to STOP, both ends included."""
+
+INTERVAL = "START:STOP"
+"""The followed form: an interval, followed from START towards STOP."""
+
+
+def sampled_values(text):
+    """``START:STOP:COUNT`` (COUNT values, both ends included, as ``numpy.linspace``), or
+    ``V1,V2,...`` (or one value): the values an option samples."""
     if ":" not in text:
         return floats(text)
     parts = text.split(":")
@@ -81,8 +111,13 @@ def sweep_values(text):
             raise ValueError
         lo, hi, count = number(parts[0]), number(parts[1]), int(parts[2])
     except (ValueError, argparse.ArgumentTypeError):
+        hint = (
+            "; START:STOP is an interval, which only 'continue --values' follows"
+            if len(parts) == 2
+            else ""
+        )
         raise argparse.ArgumentTypeError(
-            f"expected START:STOP:COUNT (e.g. 0.5:2.5:201), got {text!r}"
+            f"expected {SAMPLED} (e.g. 0.5:2.5:201) or V1,V2,..., got {text!r}{hint}"
         ) from None
     if count < 1:
         raise argparse.ArgumentTypeError(f"COUNT must be at least 1, got {count}")
@@ -94,16 +129,21 @@ def sweep_values(text):
     return [lo + i * step for i in range(count - 1)] + [hi]
 
 
+sweep_values = sampled_values
+"""The 0.2 name of :func:`sampled_values`, kept for scripts."""
+
+
 def interval(text):
-    """``START:STOP`` as two different floats."""
+    """``START:STOP`` as two different floats: the interval an option follows from START."""
     parts = text.split(":")
     try:
         if len(parts) != 2:
             raise ValueError
         lo, hi = number(parts[0]), number(parts[1])
     except (ValueError, argparse.ArgumentTypeError):
+        hint = "; continuation follows the branch, it takes no COUNT" if len(parts) == 3 else ""
         raise argparse.ArgumentTypeError(
-            f"expected START:STOP (e.g. 2.5:0.5), got {text!r}"
+            f"expected {INTERVAL} (e.g. 2.5:0.5), got {text!r}{hint}"
         ) from None
     if lo == hi:
         raise argparse.ArgumentTypeError(f"START and STOP must differ, got {text!r}")
@@ -134,6 +174,135 @@ def count(text):
 
 
 # -- the commands ---------------------------------------------------------------------------------
+_SAMPLED_HELP = (
+    "START:STOP:COUNT (COUNT values, both ends included) or V1,V2,...; a negative START: "
+    "--values -1:2:31 or --values=-1:2:31"
+)
+
+RANGES = """\
+ranges (one syntax in every command):
+  START:STOP:COUNT  COUNT values from START to STOP, both ends included (numpy.linspace), where
+                    a list of values is sampled: sweep --values and --poincare-at, stability
+                    --values and --values2, continue --values2. A list V1,V2,... or one value
+                    works there too: --values 0.5:2.5:201, --values 1.2,1.45,1.8
+  START:STOP        an interval, followed from START until the branch leaves it: continue
+                    --values 2.5:0.5 (STOP below START continues downwards)
+  A negative START or first value is a value, not an option: --values -1:2:31 and
+  --values=-1:2:31 are the same, as are --x0 -0.5,0 and --x0=-0.5,0."""
+
+EPILOG = (
+    """\
+examples (built-in models; 'gearctl models' lists them, 'gearctl COMMAND --help' explains each):
+  gearctl simulate wang2017 --set Omega=1.2 --x0 -0.5,0
+  gearctl sweep wang2017 --param Omega --values 0.5:2.5:201 --out sweep1
+  gearctl orbit wang2017 --set Omega=1.45 --multiple 2
+  gearctl orbit wang2017 --set Omega=0.7 --set eps=0.2 --set Fm=0.1 --set Fah=0.1 \\
+          --set zeta=0.05 --guess 1.2,0.2        # the saddle between two stable orbits
+  gearctl continue wang2017 --param Omega --values 2.5:0.5
+  gearctl stability zajicek2017 --param Omega --values 0.3:2.5:100 --param2 kappa --values2 0:3:100
+  gearctl report wang2017 --out report
+
+"""
+    + RANGES
+    + """
+
+The commands on a model take --set NAME=VALUE, --json (one JSON object on stdout) and --out
+DIR (data as JSON, figures as PNG). Bad input prints one line 'error: ...' and exits 2; a numerical failure exits 1."""
+)
+
+DESCRIPTIONS = {
+    "models": """\
+List the built-in models: for each its description, states and parameters with their
+defaults; a model given by gear geometry also shows its computed mesh stiffness and scales.
+Each built-in model names the paper it comes from (Wang et al. 2017, Samani et al. 2021,
+Zajicek & Dupal 2017).""",
+    "simulate": """\
+Simulate a model from --x0 for --transient excitation periods (discarded), then --periods
+kept ones, and print the RMS and range of the output (the dynamic transmission error, DTE)
+and the last Poincare sample x(kT). rk4 is the compiled engine's Runge-Kutta, each step split
+exactly at the backlash contacts (--steps per period); cvodes is SUNDIALS' BDF/Adams
+integrator through CasADi; scipy is SciPy's solve_ivp, a slow reference (tens of seconds).
+--out writes simulation.json, time_series.png, phase_portrait.png and poincare.png.""",
+    "report": """\
+Run the main analyses of a model and write an HTML page with figures and key numbers into
+--out (index.html, report.json): the model and its equations, a simulation, its periodic
+orbit by shooting and by collocation with Floquet multipliers, a bifurcation diagram (sweep)
+and a continuation over the parameter of the model's [report] table, a controller of the
+orbit, for a linear model the periodic steady state and stability chart (Zajicek & Dupal
+2017), for a model given by gear geometry its mesh stiffness. The first run of a model
+compiles its engine (cached afterwards).""",
+    "sweep": """\
+Brute-force sweep of one parameter: at each value a transient of --transient periods, then
+--periods kept periods whose Poincare samples x(kT) make the bifurcation diagram, with the
+RMS of the DTE, the period (up to 32; --period-tol) and the largest Lyapunov exponent from
+the tangent carried through the same RK4 steps (kind: periodic, quasi-periodic, chaotic or
+long-period). --direction up/down carries the final state into the next value (jumps,
+hysteresis); --start fresh starts each value from every --x0. --seed and --noise add Wang et
+al. 2017's stochastic perturbations. --out writes sweep.json, a resumable sweep.jsonl,
+bifurcation.png, rms.png, lyapunov.png, poincare.png and phase portraits.""",
+    "stiffness": """\
+Mesh stiffness of a spur or helical gear pair from its geometry: ISO 6336-1:2019 method B
+(the single-pair stiffness c' and the mesh stiffness c_gamma_alpha, as a rectangular wave
+over the contact ratio) or the potential-energy method (Hertz, bending, shear and axial
+compression of each tooth with a flexible fillet foundation, over the mesh cycle). Prints
+the contact ratios, c', c_gamma_alpha, the mean stiffness k_mean (N/m) and its Fourier
+coefficients; --out writes stiffness.json and stiffness.png.""",
+    "derive": """\
+Derive the equations of motion of a torsional gear train (a .toml description of bodies,
+shafts and meshes) by Lagrange's equations: kinetic energy, shaft and mesh potentials with
+the time-varying stiffness, backlash and transmission error, Rayleigh dissipation and
+applied torques. A free train's rigid-body rotation is removed. Prints the equations; --out
+writes them as a model file every command takes (e.g. models/trains/four-dof.toml).""",
+    "export": """\
+Export a model's equations into --out: C source of rhs(t, x, p) and jac_x with a main, the
+serialised CasADi Functions, a self-contained MATLAB/Octave function, LaTeX with the
+paper's symbols, or plain text in gearctl's equation language (it reads back as the same
+model). Prints the files written.""",
+    "stability": """\
+Stability chart of a model that is linear in its state, x' = A(t) x + f(t), over two
+parameters (--param, e.g. Omega, and --param2, the stiffness fluctuation, e.g. kappa).
+pgf (default): the borders of the unstable regions from real eigenvalues of the system
+(Hill) matrix of the truncated Fourier series, one eigenvalue problem per column when A is
+affine in --param2 (the periodic Green's function approach of Zajicek & Dupal 2017); floquet:
+the engine's monodromy at every grid point; hill: Hill's method. Prints the unstable points
+and the borders of kind T (multiplier +1) and 2T (multiplier -1); --out writes
+stability.json and stability.png.""",
+    "steady": """\
+Periodic steady state of a model that is linear in its state, x' = A(t) x + f(t), by the
+periodic Green's function (Zajicek & Dupal 2017): the Fourier series of x solves the system
+(Hill) matrix equation H X = F of the truncated series. Prints x(0), the DTE range, the
+first harmonics and the truncation tail; --out writes steady.json and steady_state.png.""",
+    "orbit": """\
+Find a periodic orbit x(nT) = x(0) of period n T (n = --multiple, T the excitation period),
+stable or unstable, by Newton's method on single shooting (the engine's RK4, split at the
+contacts) or on collocation (Gauss-Legendre, the mesh split at the contact instants), and
+its Floquet multipliers from the exact monodromy matrix M = dx(nT)/dx(0). The forcing fixes
+the period, so no phase condition is needed. The start is the closest n-period return of a
+simulated attractor, or the state --guess; when the orbit found has a shorter period than n
+T (x(mT) = x(0), m a divisor of n) that is said on stderr and the period-m orbit with its
+own multipliers is reported. --out writes orbit.json (monodromy, sensitivities, the orbit),
+orbit_phase.png and multipliers.png.""",
+    "control": """\
+Design a controller and verify it on the nonlinear system. Orbit targeting: the target
+periodic orbit is linearised with its actuation held over --holds sub-intervals per period
+and stabilised by dlqr, pole placement (place), OGY (Ott, Grebogi & Yorke 1990), periodic
+LQR or Pyragas's delayed feedback (Pyragas 1992); the laws of Wang et al. 2017 section 4
+(linear, nonlinear, periodic-signal, constant-load, phase) act on the chaotic gear pair.
+Every run reports the open- and closed-loop multipliers, a controlled run from a perturbed
+state and the control effort; --out writes control.json, gains.json, statespace.txt,
+before_after.png and control_signal.png.""",
+    "continue": """\
+Continue a branch of periodic orbits (period n T) in one parameter by pseudo-arclength
+continuation (Keller 1977) from START until the parameter leaves [START, STOP], through
+folds, with the Floquet multipliers at every point. Folds (LP), period doublings (PD) and
+Neimark-Sacker points (NS) are located, not only bracketed. --switch PD follows the
+period-doubled branches down the cascade (Feigenbaum ratios); --param2 gives the LP and PD
+curves in two parameters. --out writes branch.json (restartable), branch.png over a
+brute-force sweep, the multipliers and the curves.""",
+}
+"""The paragraph that opens each command's ``--help``: what it computes and writes."""
+
+
 def _json(p):
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -158,7 +327,7 @@ def _common(p, out_required=False):
 
 
 def _add(sub, name, help, module=None):
-    p = sub.add_parser(name, help=help)
+    p = sub.add_parser(name, help=help, description=DESCRIPTIONS[name])
     p.set_defaults(command=module or name)
     return p
 
@@ -176,7 +345,8 @@ def _simulate(sub):
         "--x0",
         type=floats,
         metavar="X,V",
-        help="initial state at t = 0 (default zero); write --x0=-1,0 for negatives",
+        help="initial state at t = 0, one number per state (default zero); a negative first "
+        "value: --x0 -1,0 or --x0=-1,0",
     )
     p.add_argument(
         "--method",
@@ -196,9 +366,9 @@ def _sweep(sub):
     p.add_argument(
         "--values",
         required=True,
-        type=sweep_values,
+        type=sampled_values,
         metavar="START:STOP:COUNT",
-        help="COUNT values from START to STOP (both included), or a comma-separated list",
+        help="the values swept: " + _SAMPLED_HELP,
     )
     p.add_argument(
         "--direction",
@@ -217,7 +387,8 @@ def _sweep(sub):
         action="append",
         type=floats,
         metavar="X,V",
-        help="initial state (default zero); repeat for several; write --x0=-1,0 for negatives",
+        help="initial state (default zero); repeat for several; a negative first value: --x0 -1,0 "
+        "or --x0=-1,0",
     )
     p.add_argument(
         "--transient",
@@ -275,9 +446,10 @@ def _sweep(sub):
     )
     p.add_argument(
         "--poincare-at",
-        type=floats,
+        type=sampled_values,
         metavar="V1,V2,...",
-        help="values for the Poincare maps and phase portraits",
+        help="with --out: values for the Poincare maps and phase portraits, V1,V2,... or "
+        "START:STOP:COUNT (default: a few spread over --values)",
     )
 
 
@@ -360,9 +532,9 @@ def _linear(sub):
     p.add_argument(
         "--values",
         required=True,
-        type=sweep_values,
-        metavar="A:B:N",
-        help="its values: START:STOP:COUNT or a list",
+        type=sampled_values,
+        metavar="START:STOP:COUNT",
+        help="its values: " + _SAMPLED_HELP,
     )
     p.add_argument(
         "--param2", required=True, metavar="NAME2", help="second axis, the fluctuation (e.g. kappa)"
@@ -370,9 +542,9 @@ def _linear(sub):
     p.add_argument(
         "--values2",
         required=True,
-        type=sweep_values,
-        metavar="C:D:M",
-        help="its values: START:STOP:COUNT or a list",
+        type=sampled_values,
+        metavar="START:STOP:COUNT",
+        help="its values: " + _SAMPLED_HELP.replace("--values", "--values2"),
     )
     p.add_argument(
         "--method",
@@ -417,6 +589,15 @@ def _orbit_control(sub):
         choices=["shooting", "collocation"],
         default="shooting",
         help="shooting on the event-split RK4 map (default) or collocation split at the contacts",
+    )
+    p.add_argument(
+        "--guess",
+        type=floats,
+        metavar="X,V,...",
+        help="start Newton from this state x(0), one number per state in the order of "
+        "'gearctl models' (default: the closest n-period return of the attractor simulated "
+        "from rest); reaches unstable orbits, e.g. the saddle between two stable ones; a "
+        "negative first value: --guess -0.5,0 or --guess=-0.5,0",
     )
 
     p = _add(
@@ -488,8 +669,9 @@ def _continue(sub):
         required=True,
         type=interval,
         metavar="START:STOP",
-        help="start at START, follow the branch until "
-        "it leaves [START, STOP] (write --values=-1:2 for negatives)",
+        help="the interval followed: start at START, follow the branch until it leaves "
+        "[START, STOP] (no COUNT: the steps adapt); a negative START: --values -1:2 or "
+        "--values=-1:2",
     )
     p.add_argument(
         "--multiple", type=count, default=1, metavar="n", help="orbits of period n T (default 1)"
@@ -509,9 +691,11 @@ def _continue(sub):
     )
     p.add_argument(
         "--values2",
-        type=sweep_values,
+        type=sampled_values,
         metavar="START:STOP:COUNT",
-        help="values of NAME2 (default +-25 %%, 11 values)",
+        help="values of NAME2 at which the LP and PD points are located: "
+        + _SAMPLED_HELP.replace("--values", "--values2")
+        + " (default +-25 %% of its value, 11 values)",
     )
     p.add_argument(
         "--method",
@@ -544,7 +728,13 @@ def _continue(sub):
 def build_parser():
     """The ``gearctl`` parser; each command sets ``args.command``, its module under
     :mod:`gearctl.cli.commands`."""
-    parser = Parser(prog="gearctl", description="Nonlinear dynamics and control of gear pairs.")
+    parser = Parser(
+        prog="gearctl",
+        description="Nonlinear dynamics and control of gear pairs: simulation, bifurcation "
+        "diagrams,\nperiodic orbits and their stability, continuation, linear periodic analysis, "
+        "chaos control,\nmesh stiffness from gear geometry.",
+        epilog=EPILOG,
+    )
     parser.add_argument("--version", action="version", version=f"gearctl {__version__}")
     parser.add_argument(
         "-v", "--verbose", action="store_true", help="log the library's progress (INFO) on stderr"
