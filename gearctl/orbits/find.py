@@ -13,10 +13,19 @@ guess (:mod:`gearctl.orbits.guesses`) in turn; :func:`gearctl.orbits.newton.newt
 :math:`r(w) = 0`; while the discretisation no longer fits the converged orbit
 (``disc.check``) it is refitted (``disc.refit``) and the solve repeated, at most
 :data:`REFITS` times.
+
+An orbit of period :math:`nT` may be one of shorter period traversed several times: then
+:math:`x(mT) = x(0)` for a divisor :math:`m < n` (the period-1 orbit solves the period-3
+problem too). :func:`minimal_multiple` finds the smallest such :math:`m`, stored as
+``PeriodicOrbit.minimal_multiple``. The clock of ``elapsed_s`` starts once the model's
+compiled engine is built or loaded (:func:`gearctl.engine.engine`), so a first compilation
+is not counted as search time.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import time
 from typing import Any
 
@@ -30,7 +39,7 @@ from gearctl.orbits.floquet import floquet
 from gearctl.orbits.guesses import guesses
 from gearctl.orbits.newton import AtParameters, NewtonOptions, NewtonResult, newton
 from gearctl.orbits.orbit import PeriodicOrbit
-from gearctl.orbits.protocol import along_times
+from gearctl.orbits.protocol import Trajectory, along_times
 from gearctl.orbits.shooting import Shooting
 
 METHODS = ("shooting", "collocation")
@@ -38,6 +47,12 @@ METHODS = ("shooting", "collocation")
 
 REFITS = 6
 """Refits of a discretisation to its own solution before giving up (2-3 usually settle it)."""
+
+MINIMAL_PERIOD_TOL = 1e-6
+r"""Floor of the relative tolerance of :func:`minimal_multiple` on :math:`\|x(mT) - x(0)\|_\infty`."""
+
+_BRIDGE_STEPS = 8
+"""RK4 steps from the orbit's last stored time before :math:`mT` to :math:`mT` (collocation)."""
 
 
 def resolve_method(method: Any) -> Shooting | Collocation:
@@ -128,7 +143,9 @@ def find_orbit(
         ``None``: simulate ``transient`` periods from the zero state, start from the
         closest :math:`n`-period return of the attractor and, if that fails, from the
         mean of its stroboscopic samples (the unstable period-1 orbit inside a
-        period-2 attractor). A state: one :math:`nT` simulation from it. A previous
+        period-2 attractor). A state (one number per state, model order): one :math:`nT`
+        simulation from it, the way to an unstable orbit that no attractor comes near
+        (the saddle between two stable orbits after a fold). A previous
         orbit (other parameters, or a divisor of ``multiple``): its time-scaled,
         repeated path.
     u : sequence, optional
@@ -147,7 +164,10 @@ def find_orbit(
     Returns
     -------
     PeriodicOrbit
-        The orbit, its monodromy, sensitivities and Floquet analysis.
+        The orbit, its monodromy, sensitivities and Floquet analysis, and its
+        ``minimal_multiple`` (:func:`minimal_multiple`; the orbit and its multipliers stay
+        those of the :math:`nT` map asked for, the :math:`n/m`-th powers of the minimal
+        orbit's).
 
     Raises
     ------
@@ -156,15 +176,21 @@ def find_orbit(
     NumericalError
         No orbit found (with ``throw``), or the guess simulation blew up.
     """
-    started = time.perf_counter()
     method = resolve_method(method)
     multiple = whole("multiple", multiple, 1)
     p = model.parameter_values(params)
     uv = vector("u", u, len(model.inputs))
+    if guess is not None and not isinstance(guess, PeriodicOrbit | Trajectory):
+        guess = vector("guess", guess, len(model.states))
     options = NewtonOptions(tol=tol, max_iter=max_iter)
     iterations, result, disc = 0, None, None
     steps = method.steps_per_period if isinstance(method, Shooting) else 256
     _check_work(model, method, multiple, steps, transient)
+    if isinstance(method, Shooting) or not isinstance(guess, PeriodicOrbit | Trajectory):
+        from gearctl.engine import engine
+
+        engine(model)  # compiled (or loaded) before the clock starts: not search time
+    started = time.perf_counter()
     for trajectory in guesses(model, p, uv, multiple, guess, transient, steps):
         disc, w0 = method.discretise(model, multiple, trajectory, p, uv)
         disc, result, spent = _solve(disc, w0, p, uv, options)
@@ -176,7 +202,94 @@ def find_orbit(
             f"no periodic orbit of period {multiple}T found for model {model.name} by "
             f"{method.name}: {result.message}"
         )
-    return _orbit(model, method, multiple, disc, result, p, uv, iterations, started)
+    orbit = _orbit(model, method, multiple, disc, result, p, uv, iterations, started)
+    if not orbit.success:
+        return orbit
+    m = minimal_multiple(model, orbit, p, uv, tol)
+    return dataclasses.replace(orbit, minimal_multiple=m, elapsed_s=time.perf_counter() - started)
+
+
+def _state_at(model, orbit, time_, p, u):
+    """:math:`x` at ``time_`` on the orbit: its stored state there, else RK4 from the last
+    stored time before it (split at the stiffness' jumps in time)."""
+    t, X = orbit.t, orbit.x
+    j = int(np.searchsorted(t, time_, side="right")) - 1
+    scale = max(1.0, abs(time_))
+    if abs(t[j] - time_) <= 1e-12 * scale:
+        return X[:, j]
+    if j + 1 < t.size and abs(t[j + 1] - time_) <= 1e-12 * scale:
+        return X[:, j + 1]
+    T = model.excitation_period(p)
+    k = np.floor(t[j] / T)
+    jumps = [k * T + s for s in model.jump_times(p)] + [
+        (k + 1) * T + s for s in model.jump_times(p)
+    ]
+    edges = [t[j], *sorted(s for s in jumps if t[j] < s < time_), time_]
+    x, f = X[:, j].astype(float), model.functions.rhs
+    for a, b in zip(edges[:-1], edges[1:]):
+        h = (b - a) / _BRIDGE_STEPS
+        for i in range(_BRIDGE_STEPS):
+            s = a + i * h
+            k1 = np.asarray(f(s, x, p, u), float).ravel()
+            k2 = np.asarray(f(s + h / 2, x + h / 2 * k1, p, u), float).ravel()
+            k3 = np.asarray(f(s + h / 2, x + h / 2 * k2, p, u), float).ravel()
+            k4 = np.asarray(f(s + h, x + h * k3, p, u), float).ravel()
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
+def minimal_multiple(
+    model: Any, orbit: PeriodicOrbit, p: Any = None, u: Any = None, tol: float = 1e-12
+) -> int:
+    r"""The minimal period of ``orbit`` in excitation periods: the smallest divisor :math:`m`
+    of its multiple :math:`n` with :math:`x(mT) = x(0)`.
+
+    A solution of the :math:`T`-periodic forced system that returns to its state at
+    :math:`t = 0` after :math:`mT` repeats from there, so its minimal period is :math:`mT`
+    for the smallest such :math:`m`, a divisor of :math:`n` (Nayfeh & Balachandran 1995,
+    *Applied Nonlinear Dynamics*, sec. 2.3). :math:`x(mT)` is the orbit's own stored state
+    at :math:`mT` (the shooting grid holds every :math:`kT`) or, between collocation nodes,
+    a few RK4 steps from the last node before it. The return counts when
+
+    .. math:: \|x(mT) - x(0)\|_\infty \le \max(10^{-6}, \sqrt{\mathrm{tol}})\,\max(1, \|x\|_\infty),
+
+    :math:`\sqrt{\mathrm{tol}}` of Newton's residual tolerance (1e-6 at the default 1e-12):
+    far above the orbit's own discretisation error (1e-9 for shooting at 256 steps, 1e-10
+    for collocation), far below the distance of a true :math:`nT` orbit from the orbit it
+    bifurcated from, which grows like :math:`\sqrt{|\mu - \mu_c|}` and stays under
+    :math:`10^{-6}` only within about :math:`10^{-12}` of the bifurcation value.
+
+    Parameters
+    ----------
+    model : Model
+        The model the orbit was found on.
+    orbit : PeriodicOrbit
+        The orbit (of period ``orbit.multiple`` T).
+    p : array_like, optional
+        The full parameter vector (default ``orbit.params``).
+    u : array_like, optional
+        The constant inputs (default zero).
+    tol : float
+        Newton's tolerance the orbit was found with.
+
+    Returns
+    -------
+    int
+        :math:`m`, a divisor of ``orbit.multiple`` (that multiple itself when no shorter
+        period closes).
+    """
+    n = int(orbit.multiple)
+    if n == 1:
+        return 1
+    p = model.parameter_values(orbit.params) if p is None else np.asarray(p, float)
+    u = vector("u", u, len(model.inputs))
+    T = model.excitation_period(p)
+    x0 = np.asarray(orbit.state0, float)
+    bound = max(MINIMAL_PERIOD_TOL, math.sqrt(tol)) * max(1.0, float(np.abs(orbit.x).max()))
+    for m in range(1, n):
+        if n % m == 0 and np.abs(_state_at(model, orbit, m * T, p, u) - x0).max() <= bound:
+            return m
+    return n
 
 
 def _orbit(model, method, multiple, disc, result, p, u, iterations, started):

@@ -67,9 +67,16 @@ class PeriodicOrbit(Result):
     message : str
         Newton's final message (why it failed, when it did).
     elapsed_s : float
-        Wall time of the search.
+        Wall time of the search (not counting the compilation or loading of the model's
+        engine before it).
     states : tuple of str
         Names of the states.
+    minimal_multiple : int or None
+        :math:`m`, the orbit's minimal period in excitation periods: the smallest divisor of
+        ``multiple`` with :math:`x(mT) = x(0)` (:func:`~gearctl.orbits.find.minimal_multiple`).
+        Below ``multiple`` the orbit is the period-:math:`m` orbit traversed
+        ``multiple / m`` times, and its multipliers are the ``multiple / m``-th powers of
+        that orbit's. ``None``: not checked (a failed search, a file written before 0.3).
     unknowns : ndarray or None
         The discretisation's unknowns ``w``.
     discretisation : Discretisation or None
@@ -106,6 +113,7 @@ class PeriodicOrbit(Result):
     message: str
     elapsed_s: float
     states: tuple[str, ...] = ()
+    minimal_multiple: int | None = None
     unknowns: np.ndarray | None = field(default=None, repr=False)
     discretisation: Any = field(default=None, repr=False, compare=False)
 
@@ -146,7 +154,8 @@ class PeriodicOrbit(Result):
         -------
         dict
             ``period``, ``multiple``, ``method``, ``state0``, ``multipliers`` ([re, im]),
-            ``stable``, ``x_range``, ``residual``, ``liouville_error``.
+            ``stable``, ``x_range``, ``residual``, ``liouville_error`` (the file,
+            :meth:`to_dict`, has ``minimal_multiple`` too).
         """
         return {
             "period": self.period,

@@ -1,17 +1,69 @@
-"""``gearctl orbit``: a periodic orbit, stable or not, and its Floquet multipliers."""
+"""``gearctl orbit``: a periodic orbit, stable or not, and its Floquet multipliers.
+
+``--guess X,V,...`` starts Newton from that state (one number per state). When the orbit of
+period nT found is one of shorter minimal period mT traversed n/m times
+(``PeriodicOrbit.minimal_multiple``), one ``note:`` line on stderr says so and the period-m
+orbit is reported with its own multipliers: the nT map's are their n/m-th powers, whose
+stability class can differ (the period-doubling multiplier -1.25 of the period-1 orbit at
+Omega = 1.45, squared, is a fold's +1.57), so a period-m orbit reported under "nT" would be
+mislabelled twice. The JSON's ``multiple`` is then that of the orbit reported and
+``requested_multiple`` is added; ``orbit.json`` has ``minimal_multiple``. The model's engine is compiled (or loaded) before the search, so the
+time printed is the search's alone; a compilation's time is said on its own line.
+"""
+
+import dataclasses
+import sys
+import time
 
 from gearctl.cli import text
 from gearctl.cli.commands import load
 from gearctl.cli.output import Output
+from gearctl.cli.parser import UsageError
+
+COMPILE_NOTE_S = 0.1
+"""Engine set-up longer than this (a compilation, not a cache hit) is said in the text."""
+
+
+def _guess(args, model):
+    """The ``--guess`` state, checked against the model's states (``None`` without it)."""
+    if args.guess is None:
+        return None
+    n = len(model.states)
+    if len(args.guess) != n:
+        raise UsageError(
+            f"--guess: expected {n} numbers, one per state ({', '.join(model.state_names)}) "
+            f"of model {model.name}, got {len(args.guess)}"
+        )
+    return args.guess
 
 
 def run(args):
     """Find the orbit by shooting or collocation and print x(0) and the multipliers."""
+    from gearctl.engine import engine
     from gearctl.orbits import Collocation, Shooting, find_orbit
 
     model, params = load(args)
+    guess = _guess(args, model)
     method = Collocation() if args.method == "collocation" else Shooting()
-    orbit = find_orbit(model, params, method=method, multiple=args.multiple)
+    started = time.perf_counter()
+    engine(model)  # compiled or loaded now: the search's time below does not include it
+    setup_s = time.perf_counter() - started
+    orbit = find_orbit(model, params, method=method, multiple=args.multiple, guess=guess)
+    requested, m = args.multiple, orbit.minimal_multiple
+    if m is not None and m < requested:
+        print(
+            f"note: the orbit found for --multiple {requested} has minimal period {m}T, not "
+            f"{requested}T (it is the period-{m} orbit traversed {requested // m} times); "
+            f"reported: that period-{m} orbit and its own multipliers",
+            file=sys.stderr,
+        )
+        found = orbit
+        orbit = find_orbit(model, params, method=method, multiple=m, guess=orbit.state0)
+        orbit = dataclasses.replace(  # the time and iterations of both searches
+            orbit,
+            iterations=found.iterations + orbit.iterations,
+            elapsed_s=found.elapsed_s + orbit.elapsed_s,
+        )
     out = Output(args)
     if out:
         from gearctl import plots
@@ -21,4 +73,13 @@ def run(args):
         sim = attractor_simulation(model, orbit)
         out.figure(plots.orbit_phase_plot(orbit, sim), "orbit_phase.png")
         out.figure(plots.multipliers_plot(orbit), "multipliers.png")
-    out.emit(orbit.summary(), text.orbit(model, orbit))
+    shown = text.orbit(model, orbit)
+    if setup_s > COMPILE_NOTE_S:
+        shown += (
+            f"\n  not counted in that time: {setup_s:.1f} s building the model's compiled "
+            "engine first (cached for later runs)"
+        )
+    summary = orbit.summary()
+    if orbit.multiple != requested:
+        summary["requested_multiple"] = requested
+    out.emit(summary, shown)
