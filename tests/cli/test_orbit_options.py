@@ -173,3 +173,25 @@ def test_the_time_printed_does_not_count_the_engine_build(capsys, monkeypatch):
     seconds = float(first.rsplit(", ", 1)[1].split(" s)")[0])
     assert seconds < 0.5
     assert last.startswith("  not counted in that time: 0.6 s building the model's compiled ")
+
+
+def test_if_the_minimal_orbit_cannot_be_closed_the_found_one_is_labelled(capsys, monkeypatch):
+    import dataclasses
+
+    import gearctl.orbits
+
+    real = gearctl.orbits.find_orbit
+
+    def failing_second(*args, **kwargs):
+        orbit = real(*args, **kwargs)
+        return dataclasses.replace(orbit, success=False) if kwargs["multiple"] == 1 else orbit
+
+    monkeypatch.setattr(gearctl.orbits, "find_orbit", failing_second)
+    code, out, err = run(
+        capsys, "orbit", "wang2017", "--set", "Omega=1.45", "--multiple", "3", "--json"
+    )
+    assert code == 0 and err.count("\n") == 1
+    assert err.startswith("note: the orbit found for --multiple 3 has minimal period 1T, not 3T")
+    assert err.endswith("; reported as found: its multipliers are those of the 3T map\n")
+    data = json.loads(out)
+    assert data["multiple"] == 3 and "requested_multiple" not in data

@@ -37,6 +37,30 @@ def _guess(args, model):
     return args.guess
 
 
+def _minimal(model, params, method, found, requested, m):
+    """The period-``m`` orbit through ``found``'s x(0), with one ``note:`` line on stderr (the
+    note is printed once the outcome is known, so a failure stays one ``error:`` line)."""
+    from gearctl.orbits import find_orbit
+
+    minimal = find_orbit(model, params, method=method, multiple=m, guess=found.state0, throw=False)
+    what = (
+        f"note: the orbit found for --multiple {requested} has minimal period {m}T, not "
+        f"{requested}T (it is the period-{m} orbit traversed {requested // m} times)"
+    )
+    if not minimal.success:  # not expected from a point on the orbit; then label what is shown
+        print(
+            f"{what}; reported as found: its multipliers are those of the {requested}T map",
+            file=sys.stderr,
+        )
+        return found
+    print(f"{what}; reported: that period-{m} orbit and its own multipliers", file=sys.stderr)
+    return dataclasses.replace(  # the time and iterations of both searches
+        minimal,
+        iterations=found.iterations + minimal.iterations,
+        elapsed_s=found.elapsed_s + minimal.elapsed_s,
+    )
+
+
 def run(args):
     """Find the orbit by shooting or collocation and print x(0) and the multipliers."""
     from gearctl.engine import engine
@@ -51,19 +75,7 @@ def run(args):
     orbit = find_orbit(model, params, method=method, multiple=args.multiple, guess=guess)
     requested, m = args.multiple, orbit.minimal_multiple
     if m is not None and m < requested:
-        print(
-            f"note: the orbit found for --multiple {requested} has minimal period {m}T, not "
-            f"{requested}T (it is the period-{m} orbit traversed {requested // m} times); "
-            f"reported: that period-{m} orbit and its own multipliers",
-            file=sys.stderr,
-        )
-        found = orbit
-        orbit = find_orbit(model, params, method=method, multiple=m, guess=orbit.state0)
-        orbit = dataclasses.replace(  # the time and iterations of both searches
-            orbit,
-            iterations=found.iterations + orbit.iterations,
-            elapsed_s=found.elapsed_s + orbit.elapsed_s,
-        )
+        orbit = _minimal(model, params, method, orbit, requested, m)
     out = Output(args)
     if out:
         from gearctl import plots
