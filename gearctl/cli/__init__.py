@@ -7,7 +7,10 @@ Contract shared by every command::
 MODEL is a built-in name or a model file. ``--json`` prints exactly one JSON
 object on stdout; ``--out DIR`` writes the data (self-describing JSON) and the
 figures (PNG). Bad input prints one line ``error: ...`` on stderr and exits 2; a
-numerical failure exits 1. ``-v`` logs the library's progress on stderr.
+numerical failure exits 1. ``-v`` logs the library's progress on stderr. Ranges have one
+syntax (:mod:`~gearctl.cli.parser`): ``START:STOP:COUNT`` (or ``V1,V2,...``) where values are
+sampled, ``START:STOP`` where an interval is followed (continuation); ``gearctl --help`` lists
+examples that run as written.
 
 Where each part lives:
 

@@ -273,15 +273,16 @@ periodic Green's function (Zajicek & Dupal 2017): the Fourier series of x solves
 (Hill) matrix equation H X = F of the truncated series. Prints x(0), the DTE range, the
 first harmonics and the truncation tail; --out writes steady.json and steady_state.png.""",
     "orbit": """\
-Find a periodic orbit x(nT) = x(0) of period n T (n = --multiple, T the excitation period),
+Find a periodic orbit x(nT) = x(0) of period nT (n = --multiple, T the excitation period),
 stable or unstable, by Newton's method on single shooting (the engine's RK4, split at the
 contacts) or on collocation (Gauss-Legendre, the mesh split at the contact instants), and
 its Floquet multipliers from the exact monodromy matrix M = dx(nT)/dx(0). The forcing fixes
-the period, so no phase condition is needed. The start is the closest n-period return of a
-simulated attractor, or the state --guess; when the orbit found has a shorter period than n
-T (x(mT) = x(0), m a divisor of n) that is said on stderr and the period-m orbit with its
-own multipliers is reported. --out writes orbit.json (monodromy, sensitivities, the orbit),
-orbit_phase.png and multipliers.png.""",
+the period, so no phase condition is needed. Newton starts from the closest n-period return
+of an attractor simulated from rest, or from the state --guess. When the orbit found closes
+already at mT (m a divisor of n), a note on stderr says so and the period-m orbit is
+reported with its own multipliers. The time printed is the search's; a first compilation of
+the model's engine is done before it and said apart. --out writes orbit.json (monodromy,
+sensitivities, the orbit, minimal_multiple), orbit_phase.png and multipliers.png.""",
     "control": """\
 Design a controller and verify it on the nonlinear system. Orbit targeting: the target
 periodic orbit is linearised with its actuation held over --holds sub-intervals per period
@@ -582,7 +583,12 @@ def _orbit_control(sub):
     )
     _common(p)
     p.add_argument(
-        "--multiple", type=count, default=1, metavar="N", help="orbit of period N x T (default 1)"
+        "--multiple",
+        type=count,
+        default=1,
+        metavar="N",
+        help="orbit of period N x T (default 1); an orbit that closes at a divisor of N is "
+        "reported with its minimal period",
     )
     p.add_argument(
         "--method",
