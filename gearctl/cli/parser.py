@@ -244,15 +244,17 @@ bifurcation.png, rms.png, lyapunov.png, poincare.png and phase portraits.""",
 Mesh stiffness of a spur or helical gear pair from its geometry: ISO 6336-1:2019 method B
 (the single-pair stiffness c' and the mesh stiffness c_gamma_alpha, as a rectangular wave
 over the contact ratio) or the potential-energy method (Hertz, bending, shear and axial
-compression of each tooth with a flexible fillet foundation, over the mesh cycle). Prints
+compression of each tooth, Yang & Lin 1987 and Tian 2004, with the fillet foundation of
+Sainsot, Velex & Duverger 2004, over the mesh cycle). Prints
 the contact ratios, c', c_gamma_alpha, the mean stiffness k_mean (N/m) and its Fourier
 coefficients; --out writes stiffness.json and stiffness.png.""",
     "derive": """\
 Derive the equations of motion of a torsional gear train (a .toml description of bodies,
 shafts and meshes) by Lagrange's equations: kinetic energy, shaft and mesh potentials with
 the time-varying stiffness, backlash and transmission error, Rayleigh dissipation and
-applied torques. A free train's rigid-body rotation is removed. Prints the equations; --out
-writes them as a model file every command takes (e.g. models/trains/four-dof.toml).""",
+applied torques (Samani et al. 2021 eq. 1 for a pair). A free train's rigid-body rotation
+is removed. Prints the equations; --out writes them as a model file every command takes
+(e.g. from models/trains/four-dof.toml).""",
     "export": """\
 Export a model's equations into --out: C source of rhs(t, x, p) and jac_x with a main, the
 serialised CasADi Functions, a self-contained MATLAB/Octave function, LaTeX with the
