@@ -245,9 +245,9 @@ Mesh stiffness of a spur or helical gear pair from its geometry: ISO 6336-1:2019
 (the single-pair stiffness c' and the mesh stiffness c_gamma_alpha, as a rectangular wave
 over the contact ratio) or the potential-energy method (Hertz, bending, shear and axial
 compression of each tooth, Yang & Lin 1987 and Tian 2004, with the fillet foundation of
-Sainsot, Velex & Duverger 2004, over the mesh cycle). Prints
-the contact ratios, c', c_gamma_alpha, the mean stiffness k_mean (N/m) and its Fourier
-coefficients; --out writes stiffness.json and stiffness.png.""",
+Sainsot, Velex & Duverger 2004, over the mesh cycle). Prints the contact ratios, c',
+c_gamma_alpha, the mean stiffness k_mean (N/m) and its Fourier coefficients; --out writes
+stiffness.json and stiffness.png.""",
     "derive": """\
 Derive the equations of motion of a torsional gear train (a .toml description of bodies,
 shafts and meshes) by Lagrange's equations: kinetic energy, shaft and mesh potentials with
