@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from gearctl.plots.style import axes, axes_grid
+from gearctl.plots.style import axes, axes_grid, decade_ticks, place_labels, tidy
 from gearctl.plots.sweeps import dte_scatter, sweep_branches
 
 
@@ -36,16 +36,12 @@ def _draw_branch(ax, br, colour):
         [], [], "-", color=colour, label=f"period {br.multiple}T (solid stable, dashed unstable)"
     )
     marks = {"PD": "o", "LP": "s"}
+    labels = []
     for s in br.special_points:
         y = s.dte[0]
         ax.plot(s.value, y, marks.get(s.type, "^"), ms=6, mfc="w", color="k")
-        ax.annotate(
-            f"{s.type} {s.value:.5g}",
-            (s.value, y),
-            textcoords="offset points",
-            xytext=(4, 5),
-            fontsize=7,
-        )
+        labels.append(((s.value, y), f"{s.type} {s.value:.5g}"))
+    return labels
 
 
 def branch_plot(
@@ -77,13 +73,16 @@ def branch_plot(
         for pts, _, _ in sweep_branches(sweep):
             dte_scatter(ax, pts, ms=1.5, color="0.6", alpha=0.7, zorder=0)
         ax.plot([], [], ".", color="0.55", label="brute-force sweep (t = kT)")
+    labels = []
     for j, br in enumerate(branches):
-        _draw_branch(ax, br, f"C{j % 10}")
+        labels += _draw_branch(ax, br, f"C{j % 10}")
     first = branches[0]
     ax.set_xlabel(first.param)
     ax.set_ylabel("DTE at t = kT (thin: max of the DTE)")
     ax.set_title(title or f"{first.model}: continuation in {first.param}", fontsize=10)
     ax.legend(loc="best", fontsize=7)
+    tidy(fig)
+    place_labels(ax, [a for a, _ in labels], [t for _, t in labels])  # none overlapping
     return fig
 
 
@@ -115,9 +114,9 @@ def branch_multipliers_plot(branch, ax: Sequence[Axes] | None = None) -> Figure:
     for s in branch.special_points:
         for a in (a1, a2):
             a.axvline(s.value, color="0.6", lw=0.6, ls=":")
-        a1.annotate(s.type, (s.value, 1), textcoords="offset points", xytext=(2, 4), fontsize=7)
     a1.set_ylabel("|mu|")
     a1.set_yscale("log")
+    decade_ticks(a1, np.abs(mu))
     a2.set_ylabel("real multipliers")
     a2.set_ylim(-3, 3)
     a2.set_xlabel(branch.param)
@@ -126,6 +125,10 @@ def branch_multipliers_plot(branch, ax: Sequence[Axes] | None = None) -> Figure:
         fontsize=10,
     )
     a1.legend(fontsize=7, loc="upper right")
+    tidy(fig)
+    place_labels(
+        a1, [(s.value, 1.0) for s in branch.special_points], [s.type for s in branch.special_points]
+    )
     return fig
 
 
@@ -171,4 +174,4 @@ def two_parameter_plot(curves, ax: Axes | None = None) -> Figure:
     ax.set_title("two-parameter curves of special points", fontsize=10)
     if seen:  # no special point found: no legend to draw
         ax.legend(fontsize=8)
-    return fig
+    return tidy(fig)

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from gearctl.plots.style import axes, axes_grid, state_names
+from gearctl.plots.style import axes, axes_grid, state_names, tidy
 
 
 def _controlled_path(a, run):
@@ -61,7 +61,7 @@ def control_before_after_plot(result, ax: Sequence[Axes] | None = None) -> Figur
         a.legend(loc="best", fontsize=7)
     a0.set_ylabel(names[1])
     fig.suptitle(f"{result.model}: before / after control", fontsize=11)
-    return fig
+    return tidy(fig)
 
 
 def control_signal_plot(result, ax: Axes | None = None) -> Figure:
@@ -92,4 +92,4 @@ def control_signal_plot(result, ax: Axes | None = None) -> Figure:
     ax.set_title(
         f"control signal: RMS {result.control_rms:.3g}, peak {result.control_max:.3g}", fontsize=10
     )
-    return fig
+    return tidy(fig)

@@ -8,7 +8,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from gearctl.plots.style import axes
+from gearctl.plots.style import axes, tidy
 
 
 def mesh_stiffness_plot(result, ax: Axes | None = None) -> Figure:
@@ -58,7 +58,7 @@ def mesh_stiffness_plot(result, ax: Axes | None = None) -> Figure:
         fontsize=9,
     )
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=7, ncol=4, frameon=False)
-    return fig
+    return tidy(fig)
 
 
 def waveform_plot(theta, values, title: str, ylabel: str, ax: Axes | None = None) -> Figure:
@@ -87,4 +87,4 @@ def waveform_plot(theta, values, title: str, ylabel: str, ax: Axes | None = None
     ax.set_xlabel("mesh periods")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    return fig
+    return tidy(fig)

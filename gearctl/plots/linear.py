@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from gearctl.plots.style import axes, axes_grid
+from gearctl.plots.style import axes, axes_grid, tidy
 
 _BORDERS = {"T": ("C0", "border T (multiplier +1)"), "2T": ("C3", "border 2T (multiplier -1)")}
 
@@ -54,7 +54,7 @@ def stability_chart_plot(chart, ax: Axes | None = None) -> Figure:
     ax.set_ylabel(chart.param2)
     ax.set_title(f"{chart.model}: stability chart ({chart.method}; shaded = unstable)", fontsize=10)
     ax.legend(loc="upper right", fontsize=7, markerscale=3)
-    return fig
+    return tidy(fig)
 
 
 def steady_state_plot(ss, sim=None, ax: Sequence[Axes] | None = None) -> Figure:
@@ -91,4 +91,4 @@ def steady_state_plot(ss, sim=None, ax: Sequence[Axes] | None = None) -> Figure:
     b.set_xlabel("harmonic j")
     b.set_ylabel("|amplitude|")
     b.set_title("DTE harmonics", fontsize=10)
-    return fig
+    return tidy(fig)

@@ -7,7 +7,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from gearctl.plots.style import axes, state_names
+from gearctl.plots.style import axes, state_names, tidy
 
 
 def orbit_phase_plot(orbit, sim=None, ax: Axes | None = None) -> Figure:
@@ -42,7 +42,7 @@ def orbit_phase_plot(orbit, sim=None, ax: Axes | None = None) -> Figure:
     ax.set_ylabel(names[1])
     ax.set_title(f"{orbit.model}: periodic orbit", fontsize=10)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=7)
-    return fig
+    return tidy(fig)
 
 
 def multipliers_plot(orbit, ax: Axes | None = None) -> Figure:
@@ -77,4 +77,4 @@ def multipliers_plot(orbit, ax: Axes | None = None) -> Figure:
     ax.set_xlabel("Re mu")
     ax.set_ylabel("Im mu")
     ax.set_title(f"Floquet multipliers: {orbit.floquet.stability}", fontsize=10)
-    return fig
+    return tidy(fig)

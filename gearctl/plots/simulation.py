@@ -6,7 +6,7 @@ from __future__ import annotations
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from gearctl.plots.style import axes, state_names
+from gearctl.plots.style import axes, state_names, tidy
 
 
 def time_series_plot(sim, periods: int = 10, ax: Axes | None = None) -> Figure:
@@ -35,7 +35,7 @@ def time_series_plot(sim, periods: int = 10, ax: Axes | None = None) -> Figure:
     ax.set_ylabel("DTE")
     ax.set_title(f"{sim.model}: time series")
     ax.legend(loc="upper right", fontsize=8)
-    return fig
+    return tidy(fig)
 
 
 def phase_portrait_plot(sim, ax: Axes | None = None) -> Figure:
@@ -61,7 +61,7 @@ def phase_portrait_plot(sim, ax: Axes | None = None) -> Figure:
     ax.set_ylabel(names[1])
     ax.set_title(f"{sim.model}: phase portrait")
     ax.legend(loc="best", fontsize=8)
-    return fig
+    return tidy(fig)
 
 
 def poincare_plot(sim, ax: Axes | None = None) -> Figure:
@@ -85,4 +85,4 @@ def poincare_plot(sim, ax: Axes | None = None) -> Figure:
     ax.set_xlabel(names[0])
     ax.set_ylabel(names[1])
     ax.set_title(f"{sim.model}: Poincare map ({sim.poincare.shape[1]} periods)")
-    return fig
+    return tidy(fig)

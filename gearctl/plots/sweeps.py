@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from gearctl.plots.style import BRANCH_STYLE, axes, axes_grid, state_names
+from gearctl.plots.style import BRANCH_STYLE, axes, axes_grid, state_names, tidy
 
 
 def sweep_branches(result) -> list[tuple[list, str, str]]:
@@ -24,10 +24,18 @@ def sweep_branches(result) -> list[tuple[list, str, str]]:
     Returns
     -------
     list of tuple
-        ``(points, colour, label)`` per branch.
+        ``(points, colour, label)`` per branch. A fresh-start sweep starts every value from
+        its initial state, so its directions are one and the same branch: one per initial
+        state, labelled by it.
     """
     out = []
     starts = sorted({q.start for q in result.points})
+    if result.options.get("start") == "fresh":
+        for s in starts:
+            pts = result.branch(result.points[0].direction, s)
+            if pts:
+                out.append((pts, f"C{s % 10}", f"fresh start from x0 #{s}"))
+        return out
     for s in starts:
         for d in ("up", "down"):
             pts = result.branch(d, s)
@@ -58,6 +66,8 @@ def dte_scatter(ax: Axes, points: list, **style) -> None:
 def bifurcation_plot(result, ylabel: str = "DTE at t = kT", ax: Axes | None = None) -> Figure:
     """Stroboscopic DTE samples of every kept period against the swept parameter.
 
+    A legend tells the branches apart (directions, initial states) when there are several.
+
     Parameters
     ----------
     result : SweepResult
@@ -73,7 +83,8 @@ def bifurcation_plot(result, ylabel: str = "DTE at t = kT", ax: Axes | None = No
         The figure drawn into.
     """
     fig, ax = axes(ax, (7, 4))
-    for pts, colour, label in sweep_branches(result):
+    branches = sweep_branches(result)
+    for pts, colour, label in branches:
         size = float(np.clip(400 / max(len(pts), 1), 1.2, 3.0))  # dots for a dense sweep
         dte_scatter(ax, pts, ms=size, mew=0, color=colour, alpha=0.8)
         ax.plot([], [], ".", color=colour, label=label)
@@ -82,8 +93,9 @@ def bifurcation_plot(result, ylabel: str = "DTE at t = kT", ax: Axes | None = No
     ax.set_title(
         f"{result.model}: bifurcation diagram ({result.options['periods']} kept periods per value)"
     )
-    ax.legend(loc="best", fontsize=8, markerscale=3)
-    return fig
+    if len(branches) > 1:  # one branch: nothing to tell apart
+        ax.legend(loc="best", fontsize=8, markerscale=3)
+    return tidy(fig)
 
 
 _CURVES = {
@@ -111,7 +123,8 @@ def sweep_curve_plot(result, quantity: str = "rms", ax: Axes | None = None) -> F
     """
     ylabel, title = _CURVES[quantity]
     fig, ax = axes(ax, (7, 3.5))
-    for pts, colour, label in sweep_branches(result):
+    branches = sweep_branches(result)
+    for pts, colour, label in branches:
         values = [getattr(q, quantity) for q in pts]
         ax.plot([q.value for q in pts], values, ".-", ms=3, lw=0.8, color=colour, label=label)
     if quantity == "lyapunov":
@@ -119,8 +132,9 @@ def sweep_curve_plot(result, quantity: str = "rms", ax: Axes | None = None) -> F
     ax.set_xlabel(result.param)
     ax.set_ylabel(ylabel)
     ax.set_title(f"{result.model}: {title}")
-    ax.legend(loc="best", fontsize=8)
-    return fig
+    if len(branches) > 1:
+        ax.legend(loc="best", fontsize=8)
+    return tidy(fig)
 
 
 def sweep_poincare_plot(
@@ -162,6 +176,7 @@ def sweep_poincare_plot(
         )
         a.set_xlabel(names[0])
         a.set_ylabel(names[1])
+    tidy(fig)  # before the layout: it may change the tick labels
     if ax is None:
         fig.tight_layout()
     return fig
