@@ -59,7 +59,9 @@ def stiffness(pair, res):
         f"alpha = {pair.pressure_angle:g} deg, beta = {pair.helix_angle:g} deg, "
         f"x = {pair.x1:g}/{pair.x2:g}",
         f"  contact ratio eps_alpha = {res.contact_ratio:.4f}, overlap eps_beta = "
-        f"{res.overlap_ratio:.4f}, base pitch {pair.base_pitch:.4f} mm",
+        f"{res.overlap_ratio:.4f}, total eps_gamma = {res.total_contact_ratio:.4f} "
+        f"({res.pairs_in_contact[0]} or {res.pairs_in_contact[1]} pairs in contact), base pitch "
+        f"{pair.base_pitch:.4f} mm",
         f"  ISO 6336-1 B: q' = {iso.q_prime:.6f} mm um/N, c'_th = {iso.c_prime_th:.4f}, "
         f"C_M = {iso.C_M:g}, C_R = {iso.C_R:.4f}, C_B = {iso.C_B:.4f}, "
         f"E/E_st = {iso.E_ratio:.4f}, load {iso.load_factor:.4f}",

@@ -429,6 +429,14 @@ class GearPair(Result):
         return self.face_width * math.sin(abs(self.beta)) / (math.pi * self.module)
 
     @property
+    def total_contact_ratio(self):
+        """Total contact ratio :math:`\\varepsilon_\\gamma = \\varepsilon_\\alpha + \\varepsilon_\\beta`
+        (ISO 6336-1:2019): a tooth pair is in contact somewhere on the face for
+        :math:`\\varepsilon_\\gamma` mesh periods, so :math:`\\lfloor\\varepsilon_\\gamma\\rfloor`
+        or :math:`\\lceil\\varepsilon_\\gamma\\rceil` pairs carry the load."""
+        return self.contact_ratio + self.overlap_ratio
+
+    @property
     def gear_ratio(self):
         return self.z2 / self.z1
 
@@ -484,6 +492,7 @@ class GearPair(Result):
         return dict(
             contact_ratio=self.contact_ratio,
             overlap_ratio=self.overlap_ratio,
+            total_contact_ratio=self.total_contact_ratio,
             working_pressure_angle=math.degrees(self.working_pressure_angle),
             centre_distance=self.centre_distance,
             base_pitch=self.base_pitch,

@@ -161,17 +161,83 @@ class MeshStiffness(Result):
         return f"gear pair {self.pair.z1:g}/{self.pair.z2:g}"
 
     @property
+    def total_contact_ratio(self) -> float:
+        """:math:`\\varepsilon_\\gamma = \\varepsilon_\\alpha + \\varepsilon_\\beta` (ISO 6336-1:2019;
+        total contact ratio); equal to :math:`\\varepsilon_\\alpha` for a spur pair."""
+        return self.contact_ratio + self.overlap_ratio
+
+    @property
     def pairs_in_contact(self) -> tuple[int, int]:
-        """(n, n + 1): the fewer and the more tooth pairs in contact over a mesh cycle (spur slice)."""
-        n = math.floor(self.contact_ratio)
+        """(n, n + 1): the fewer and the more tooth pairs in contact over a mesh cycle.
+
+        A tooth pair touches somewhere on the face from the instant its first transverse slice
+        enters contact until its last slice, :math:`\\varepsilon_\\beta` mesh periods behind,
+        leaves it: :math:`\\varepsilon_\\gamma = \\varepsilon_\\alpha + \\varepsilon_\\beta` mesh
+        periods (ISO 6336-1:2019). So :math:`n = \\lfloor\\varepsilon_\\gamma\\rfloor`
+        pairs, and :math:`n + 1` for a fraction :math:`\\varepsilon_\\gamma - n` of each cycle.
+        A spur pair has :math:`\\varepsilon_\\gamma = \\varepsilon_\\alpha`.
+
+        Returns
+        -------
+        tuple of int
+            ``(n, n + 1)``.
+        """
+        n = math.floor(self.total_contact_ratio)
         return n, n + 1
 
     @property
     def contact_zones(self) -> list[tuple[float, float]]:
         """Intervals (start, end), in mesh periods over the two plotted cycles, with n + 1 pairs in
-        contact (double contact for 1 < contact_ratio < 2); n pairs carry the load elsewhere."""
-        d = self.contact_ratio - math.floor(self.contact_ratio)
+        contact (:attr:`pairs_in_contact`: from the total contact ratio); n pairs elsewhere.
+
+        Returns
+        -------
+        list of tuple
+            ``(start, end)`` per plotted cycle, ``end - start`` the fractional part of
+            :math:`\\varepsilon_\\gamma`.
+        """
+        d = self.total_contact_ratio - math.floor(self.total_contact_ratio)
         return [(c, c + d) for c in (0.0, 1.0)]
+
+    def contact_line_length(self, tau: Any) -> np.ndarray:
+        """Total length of the contact lines at ``tau`` (mesh periods), mm.
+
+        Each tooth pair in contact carries a line across the face inclined at the base helix
+        angle :math:`\\beta_b`; its transverse slice at stagger :math:`u \\in [0,
+        \\varepsilon_\\beta]` is in contact for :math:`0 \\le \\tau - u - n < \\varepsilon_\\alpha`
+        (pair n). The total length is
+
+        .. math:: L(\\tau) = \\frac{b}{\\cos\\beta_b}\\,\\frac{1}{\\varepsilon_\\beta}\\sum_n
+           \\bigl|[0, \\varepsilon_\\beta] \\cap (\\tau - n - \\varepsilon_\\alpha, \\tau - n]\\bigr|,
+
+        whose mean over a cycle is :math:`b\\,\\varepsilon_\\alpha/\\cos\\beta_b` (ISO 6336-1's
+        mean contact-line length). A spur pair: :math:`L = b\\,N(\\tau)`, N the pairs in contact.
+
+        Parameters
+        ----------
+        tau : float or array_like
+            Time in mesh periods (0: a new pair enters contact).
+
+        Returns
+        -------
+        ndarray
+            :math:`L(\\tau)`, mm.
+        """
+        tau = np.asarray(tau, float)
+        ea, eb = self.contact_ratio, self.overlap_ratio
+        b = self.pair.face_width
+        lo = np.floor(tau.min()) - math.ceil(ea + eb) - 1 if tau.size else 0
+        hi = np.ceil(tau.max()) + 1 if tau.size else 0
+        total = np.zeros_like(tau)
+        for n in np.arange(lo, hi + 1):
+            s = tau - n
+            if eb > 0:
+                total += np.clip(np.minimum(eb, s) - np.maximum(0.0, s - ea), 0.0, None)
+            else:
+                total += (s >= 0) & (s < ea)
+        if eb > 0:
+            return b / math.cos(self.pair.beta_b) * total / eb
+        return b * total
 
     def waveform(self, theta: Any) -> np.ndarray:
         """The Fourier series of the mesh stiffness at mesh phase ``theta``.
@@ -197,14 +263,21 @@ class MeshStiffness(Result):
         )
 
     def extra_dict(self) -> dict[str, Any]:
-        """The 0.1 keys besides the fields: ``k_min``, ``k_max`` (N/m) and ``iso6336``.
+        """The keys besides the fields: ``k_min``, ``k_max`` (N/m), ``iso6336``, and
+        ``total_contact_ratio`` with ``pairs_in_contact`` ([n, n + 1]).
 
         Returns
         -------
         dict
             The extra JSON entries.
         """
-        return {"k_min": float(self.k.min()), "k_max": float(self.k.max()), "iso6336": self.iso}
+        return {
+            "k_min": float(self.k.min()),
+            "k_max": float(self.k.max()),
+            "iso6336": self.iso,
+            "total_contact_ratio": float(self.total_contact_ratio),
+            "pairs_in_contact": list(self.pairs_in_contact),
+        }
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "MeshStiffness":
