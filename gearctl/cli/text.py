@@ -125,17 +125,49 @@ def orbit(model, orbit):
     )
 
 
+def largest_multipliers(mu, digits=6, limit=6, floor=0.1, origin=""):
+    """The multipliers, or when there are more than ``limit`` the largest in modulus.
+
+    Shown: those with modulus at least ``floor`` (at least one, at most ``limit``, a complex
+    pair kept whole), largest first, then how many more there are and their largest modulus.
+    """
+    from gearctl.orbits.floquet import format_multipliers
+
+    mu = [complex(m) for m in mu]
+    if len(mu) <= limit:
+        return format_multipliers(mu, digits)
+    order = sorted(mu, key=lambda m: (-abs(m), -m.imag))
+    shown = [m for m in order[:limit] if abs(m) >= floor] or order[:1]
+    rest = order[len(shown) :]
+    for m in list(shown):  # complex pairs kept whole
+        if m.imag and not any(abs(w - m.conjugate()) < 1e-12 for w in shown):
+            i = min(range(len(rest)), key=lambda i: abs(rest[i] - m.conjugate()), default=None)
+            if i is not None and abs(rest[i] - m.conjugate()) < 1e-9 * (1 + abs(m)):
+                shown.append(rest.pop(i))
+    text = format_multipliers(shown, digits)
+    if rest:
+        text += (
+            f" (the {len(shown)} largest in modulus of {len(mu)}{origin}; the other "
+            f"{len(rest)} have |mu| <= {abs(rest[0]):.2g}; all in --json)"
+        )
+    return text
+
+
 def control(model, res):
     from gearctl.orbits.floquet import format_multipliers
 
     capture = f"; capture radius {res.capture_radius:.3g}" if res.capture_radius is not None else ""
+    n, m = len(res.closed_loop_multipliers), len(res.open_loop_multipliers)
+    origin = f": the delay line's {n - m} samples are states of the loop" if n > m else ""
+    closed = largest_multipliers(res.closed_loop_multipliers, 6, origin=origin)
     return (
         f"{model.name}: {res.method} on the period-{res.target.multiple} orbit x*(0) = "
         + ", ".join(f"{v:.8g}" for v in res.target.state0)
         + f"\n  open-loop multipliers:   {format_multipliers(res.open_loop_multipliers, 6)}"
-        f"\n  closed-loop multipliers: {format_multipliers(res.closed_loop_multipliers, 6)}"
-        f"\n  {res.message}; final distance {res.final_distance:.2e}; control RMS "
-        f"{res.control_rms:.4g}, peak {res.control_max:.4g}{capture} ({res.elapsed_s:.2f} s)"
+        f"\n  closed-loop multipliers: {closed}"
+        f"\n  {res.message}; final distance {res.final_distance:.2e}; control signal "
+        f"{res.signal_label}: RMS {res.control_rms:.4g}, peak {res.control_max:.4g}{capture} "
+        f"({res.elapsed_s:.2f} s)"
     )
 
 

@@ -171,6 +171,27 @@ class ControlResult(Result):
         """Whether the orbit was stabilised (:attr:`stabilized`)."""
         return self.stabilized
 
+    @property
+    def signal_label(self) -> str:
+        """What the control signal is: ``"δFm (added to Fm = 0.063)"`` or ``"u (control input)"``.
+
+        A parameter actuation (OGY's default ``Fm``; Ott, Grebogi & Yorke 1990) is a
+        perturbation added to the parameter's nominal value, not the parameter; the model's
+        input ``u`` (a correction force added to the right-hand side, or a law of Wang et al.
+        2017) is the signal itself.
+
+        Returns
+        -------
+        str
+            The name, with what it is in parentheses.
+        """
+        name = (self.gains.get("actuation") if isinstance(self.gains, dict) else None) or "u"
+        if name == "u":
+            return "u (control input)"
+        if name in self.params:
+            return f"δ{name} (added to {name} = {float(self.params[name]):.4g})"
+        return f"δ{name} (added to {name})"
+
     def summary(self) -> dict[str, Any]:
         """The CLI's JSON fields.
 

@@ -69,6 +69,7 @@ from gearctl.linear.fourier import (
     fourier_form,
     is_affine,
     linear_state,
+    positive_stiffness_range,
     small_matrices,
     system_matrix,
 )
@@ -210,8 +211,25 @@ def fluctuation_borders(
     harmonics: int = HARMONICS,
     window: tuple[float, float] | None = None,
     samples: int | None = None,
+    all: bool = False,  # noqa: A002 -- the name users type: every eigenvalue
 ) -> list[tuple[float, str]]:
-    r"""All border values of ``param2`` (affine in :math:`A`) at one parameter point, from one eigenproblem per kind.
+    r"""The border values of ``param2`` (affine in :math:`A`) at one parameter point, from one eigenproblem per kind.
+
+    The truncated Hill matrix of :math:`N` harmonics has :math:`2(2N+1)n` eigenvalues per kind;
+    most real ones are artefacts of the truncation. By default only the *physical* borders
+    :math:`\sigma` are returned, those that
+
+    1. lie in the parameter's declared range ``[min, max]`` (the model file) and where the
+       stiffness stays positive over the whole period,
+       :math:`K_0(t) + (\sigma - \sigma_a)K_1(t) \succ 0` for every :math:`t`
+       (:func:`~gearctl.linear.fourier.positive_stiffness_range`; a 1-DOF gear:
+       :math:`k(t) = 1 + \kappa(k_p(t) - 1) > 0`), and
+    2. are converged in the truncation: a border of the same kind at :math:`N' = N +
+       \max(4, \lfloor N/2\rfloor)` harmonics lies within
+       :math:`|\sigma_N - \sigma_{N'}| \le 10^{-3}(1 + |\sigma_N|)`.
+
+    ``all=True`` returns every real eigenvalue (e.g. Mathieu's characteristic values far
+    outside a gear's range, Zajíček & Dupal 2017's borders of the equation as written).
 
     Parameters
     ----------
@@ -225,14 +243,16 @@ def fluctuation_borders(
     harmonics : int
         N of the system matrix.
     window : (lo, hi), optional
-        Keep the borders in this interval (default: every real eigenvalue).
+        Keep the borders in this interval (default: every one that passes the test above).
     samples : int, optional
         FFT samples per period (default max(256, 8N + 8)).
+    all : bool, optional
+        Every real eigenvalue, without the physical test (default False).
 
     Returns
     -------
     list of (float, str)
-        (value2, kind) of every border, sorted by value2.
+        (value2, kind) of every border, sorted by value2; plain Python floats.
 
     Raises
     ------
@@ -249,9 +269,37 @@ def fluctuation_borders(
     N = check_harmonics(harmonics)
     x_ref = linear_state(model, p)
     i2 = model.parameter_names.index(name)
-    out = _affine_column(model, p, x_ref, i2, p[i2], N, int(samples or max(SAMPLES, 8 * N + 8)))
+    K = int(samples or max(SAMPLES, 8 * N + 8))
+    out = _affine_column(model, p, x_ref, i2, p[i2], N, K)
     lo, hi = window if window is not None else (-math.inf, math.inf)
-    return sorted((s, k) for k, roots in out[0].items() for s in roots if lo <= s <= hi)
+    found = sorted((float(s), k) for k, roots in out[0].items() for s in roots if lo <= s <= hi)
+    if all:
+        return found
+    return _physical(model, p, x_ref, i2, N, K, samples, found)
+
+
+def _physical(model, p, x_ref, i2, N, K, samples, found):
+    """The borders of ``found`` in the valid range and converged at N' harmonics (see above)."""
+    q = model.parameter(model.parameter_names[i2])
+    lo, hi = positive_stiffness_range(model, p, x_ref, i2, K)
+    lo = max(lo, -math.inf if q.min is None else q.min)
+    hi = min(hi, math.inf if q.max is None else q.max)
+    found = [(s, k) for s, k in found if lo <= s <= hi]
+    if not found:
+        return []
+    N2 = N + max(4, N // 2)
+    K2 = int(samples or max(SAMPLES, 8 * N2 + 8))
+    finer = _affine_column(model, p, x_ref, i2, p[i2], N2, K2)[0]
+    return [
+        (s, k)
+        for s, k in found
+        if finer[k].size and np.abs(finer[k] - s).min() <= CONVERGED * (1 + abs(s))
+    ]
+
+
+CONVERGED = 1e-3
+"""Relative change between N and N' harmonics below which a border is converged
+(:func:`fluctuation_borders`)."""
 
 
 def _affine_column(model, p, x_ref, i2, s_a, N, K):

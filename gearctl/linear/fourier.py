@@ -354,3 +354,71 @@ def is_affine(model: Any, name: str) -> bool:
     J = ca.jacobian(s.rhs_expr, s.state)
     dJ = ca.cse(ca.jacobian(ca.vec(J), q))
     return not ca.depends_on(dJ, q) and not ca.depends_on(s.period_expr, q)
+
+
+def positive_stiffness_range(
+    model: Any, p: np.ndarray, x_ref: np.ndarray, index: int, samples: int = SAMPLES
+) -> tuple[float, float]:
+    r"""The interval of parameter ``index`` in which the stiffness stays positive over the period.
+
+    For a model in the mechanical first-order form :math:`x = (q, \dot q)`,
+    :math:`A(t) = \begin{pmatrix} 0 & I \\ -K(t) & -C(t) \end{pmatrix}`, with :math:`A` affine in
+    the parameter :math:`\sigma`, :math:`K(t;\sigma) = K_0(t) + (\sigma - \sigma_a) K_1(t)`
+    (:math:`\sigma_a` the value in ``p``). The stiffness is positive (definite, symmetric part)
+    at :math:`t` for :math:`1 + (\sigma - \sigma_a)\lambda > 0` for every generalised eigenvalue
+    :math:`K_1 v = \lambda K_0 v`; the interval is the intersection over ``samples`` instants
+    (and both sides of every jump of the stiffness). A 1-DOF gear,
+    :math:`k(t) = 1 + \kappa(k_p(t) - 1) > 0`.
+
+    Parameters
+    ----------
+    model : Model
+        A model linear in its state.
+    p : ndarray
+        The parameter point (model order); ``p[index]`` is :math:`\sigma_a`.
+    x_ref : ndarray
+        The state of :func:`linear_state`.
+    index : int
+        The parameter :math:`\sigma` (index into ``p``).
+    samples : int
+        Instants per period.
+
+    Returns
+    -------
+    tuple of float
+        ``(lo, hi)``, open; ``(-inf, inf)`` when the model is not in that form or
+        :math:`K_0` is not positive definite at every instant (no test is possible).
+    """
+    n = len(model.states)
+    m = n // 2
+    P = np.repeat(np.asarray(p, float)[None, :], 2, axis=0)
+    P[1, index] += 1.0
+    T = model.excitation_period(P[0])
+    t = T * np.arange(samples) / samples
+    jumps = np.asarray(model.jump_times(P[0]), float) if model.symbolic.jump_expr.size2() else []
+    t = np.sort(np.r_[t, [j + d for j in jumps for d in (-1e-9 * T, 1e-9 * T)]]) % T
+    A = _fields(model, P, x_ref, np.r_[t, t], t.size, False)[0]
+    unbounded = (-np.inf, np.inf)
+    if n % 2 or not (
+        np.allclose(A[:, :, :m, :m], 0) and np.allclose(A[:, :, :m, m:], np.eye(m)[None, None])
+    ):
+        return unbounded
+    K0 = -A[0, :, m:, :m]
+    K1 = -A[1, :, m:, :m] - K0
+    K0 = 0.5 * (K0 + K0.transpose(0, 2, 1))
+    K1 = 0.5 * (K1 + K1.transpose(0, 2, 1))
+    lo, hi = -np.inf, np.inf
+    for k0, k1 in zip(K0, K1):
+        try:
+            L = np.linalg.cholesky(k0)
+        except np.linalg.LinAlgError:
+            return unbounded
+        Li = np.linalg.inv(L)
+        lam = np.linalg.eigvalsh(Li @ k1 @ Li.T)
+        pos, neg = lam[lam > 0], lam[lam < 0]
+        if pos.size:
+            lo = max(lo, -1.0 / pos.max())
+        if neg.size:
+            hi = min(hi, -1.0 / neg.min())
+    s_a = float(p[index])
+    return s_a + lo, s_a + hi

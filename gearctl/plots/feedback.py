@@ -65,7 +65,9 @@ def control_before_after_plot(result, ax: Sequence[Axes] | None = None) -> Figur
 
 
 def control_signal_plot(result, ax: Axes | None = None) -> Figure:
-    """The actuation of the controlled run (held values drawn as steps).
+    """The actuation of the controlled run (held values drawn as steps), named by
+    :attr:`~gearctl.feedback.result.ControlResult.signal_label` (a parameter's perturbation
+    such as δFm for OGY, or the input u).
 
     Parameters
     ----------
@@ -88,8 +90,10 @@ def control_signal_plot(result, ax: Axes | None = None) -> Figure:
     else:
         ax.plot(t / T, run["u"], lw=0.8)
     ax.set_xlabel("t / T")
-    ax.set_ylabel(result.gains.get("actuation", "u"))
+    label = result.signal_label
+    ax.set_ylabel(label.split(" (")[0])
     ax.set_title(
-        f"control signal: RMS {result.control_rms:.3g}, peak {result.control_max:.3g}", fontsize=10
+        f"control signal {label}: RMS {result.control_rms:.3g}, peak {result.control_max:.3g}",
+        fontsize=10,
     )
     return tidy(fig)

@@ -140,7 +140,12 @@ def test_pgf_borders_of_the_rectangular_stiffness_converge_without_a_sampling_fl
         got = [
             v
             for v, _ in linear.fluctuation_borders(
-                m, "kappa", {"Omega": Omega, "zeta": zeta}, harmonics=N, window=(0.05, 3.0)
+                m,
+                "kappa",
+                {"Omega": Omega, "zeta": zeta},
+                harmonics=N,
+                window=(0.05, 3.0),
+                all=True,
             )
         ]
         assert len(got) == len(exact), (N, got, exact)

@@ -70,7 +70,7 @@ def test_undamped_borders_are_mathieu_characteristic_values(wang, q):
             Om = 2 / np.sqrt(a)
             eps = q * Om**2 / 2
             borders = linear.fluctuation_borders(
-                wang, "eps", {"b": 0, "zeta": 0, "Omega": Om}, harmonics=30
+                wang, "eps", {"b": 0, "zeta": 0, "Omega": Om}, harmonics=30, all=True
             )
             values = np.array([b for b, _ in borders])
             i = np.argmin(np.abs(values - eps))
