@@ -23,6 +23,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from gearctl.errors import InputError
+from gearctl.io import jsonable
 from gearctl.results import ComplexArray, Result
 
 END_REASONS = (
@@ -298,7 +299,7 @@ class Branch(Result):
             ``multipliers`` as [re, im]), ``special_points`` (``type``, ``value``, ``x_max``,
             ``located``, ``precision``, ``bracket``) and ``end_reason``.
         """
-        return {
+        out = {
             "param": self.param,
             "multiple": self.multiple,
             "branch": [
@@ -324,6 +325,7 @@ class Branch(Result):
             ],
             "end_reason": self.end_reason,
         }
+        return jsonable(out)  # plain Python types, no np.float64
 
 
 def save_branch(branch: Branch, path: str | Path, model: Any = None) -> Path:

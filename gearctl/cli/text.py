@@ -171,6 +171,46 @@ def control(model, res):
     )
 
 
+FEIGENBAUM_DELTA = 4.669201609102990
+"""Feigenbaum's constant delta (Feigenbaum 1978), the limit of the cascade's ratios."""
+
+
+def _ratio_text(values):
+    """The ratios of successive PD values, or why there are none."""
+    from gearctl.bifurcation.switching import feigenbaum_ratios
+
+    return ", ".join(f"{r:.4g}" for r in feigenbaum_ratios(values)) or "none (3 PD values needed)"
+
+
+def cascade_lines(casc):
+    """The cascade's PD values and its estimates of Feigenbaum's delta, against the constant."""
+    pd = list(casc.pd_values)
+    lines = [
+        "PD values of the cascade (first PD of each level): "
+        + (", ".join(f"{v:.8g}" for v in pd) or "-"),
+        "  estimates of Feigenbaum's delta, (l_k - l_k-1)/(l_k+1 - l_k): "
+        + _ratio_text(pd)
+        + f" (the limit of an infinite cascade: {FEIGENBAUM_DELTA:.8g}, Feigenbaum 1978)",
+    ]
+    # each level's branch may return to its parent at a second PD point: that sequence too
+    other = []
+    for b, first in zip(casc.branches, pd):
+        pds = [s.value for s in b.special_points if s.type == "PD" and s.located]
+        rest = [v for v in pds if abs(v - first) > 1e-9 * (1 + abs(first))]
+        if len(rest) != 1:
+            break
+        other.append(rest[0])
+    steps = [b - a for a, b in zip(other, other[1:])]
+    if len(other) >= 2 and (all(d > 0 for d in steps) or all(d < 0 for d in steps)):  # monotone
+        lines.append(
+            "  from the other PD of each level ("
+            + ", ".join(f"{v:.8g}" for v in other)
+            + "): "
+            + _ratio_text(other)
+        )
+    return lines
+
+
 def continuation(model, st):
     lines = []
     for b in st.branches:
@@ -185,12 +225,7 @@ def continuation(model, st):
                 f"{how} to {s.precision:.1e})"
             )
     if st.cascade is not None:
-        lines.append(
-            "PD values of the cascade: "
-            + ", ".join(f"{v:.8g}" for v in st.cascade.pd_values)
-            + "; Feigenbaum ratios: "
-            + (", ".join(f"{r:.4g}" for r in st.cascade.ratios) or "-")
-        )
+        lines += cascade_lines(st.cascade)
     if st.curves is not None:
         for c in st.curves.curves:
             lines.append(

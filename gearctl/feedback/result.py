@@ -13,6 +13,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from gearctl.io import jsonable
 from gearctl.orbits import PeriodicOrbit
 from gearctl.results import ComplexArray, Result
 from gearctl.simulation import SimulationResult
@@ -203,7 +204,7 @@ class ControlResult(Result):
             ``control_rms``, ``control_max``.
         """
         c = lambda mu: [[complex(m).real, complex(m).imag] for m in mu]  # noqa: E731
-        return {
+        out = {
             "method": self.method,
             "target": self.target.summary(),
             "open_loop_multipliers": c(self.open_loop_multipliers),
@@ -213,6 +214,7 @@ class ControlResult(Result):
             "control_rms": self.control_rms,
             "control_max": self.control_max,
         }
+        return jsonable(out)  # plain Python types, no np.float64
 
     def to_dict(self) -> dict[str, Any]:
         """The stored fields as JSON values (``law`` and ``statespace`` are not stored).

@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from gearctl.io import jsonable
 from gearctl.orbits.floquet import Floquet
 from gearctl.orbits.protocol import Trajectory
 from gearctl.results import ComplexArray, Result
@@ -148,7 +149,7 @@ class PeriodicOrbit(Result):
             ``period``, ``multiple``, ``method``, ``state0``, ``multipliers`` ([re, im]),
             ``stable``, ``x_range``, ``residual``, ``liouville_error``.
         """
-        return {
+        out = {
             "period": self.period,
             "multiple": self.multiple,
             "method": self.method,
@@ -159,6 +160,7 @@ class PeriodicOrbit(Result):
             "residual": self.residual,
             "liouville_error": self.liouville_error,
         }
+        return jsonable(out)  # plain Python types, no np.float64
 
     def extra_dict(self) -> dict[str, Any]:
         """The documented file keys that are not fields.

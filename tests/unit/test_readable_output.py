@@ -69,3 +69,74 @@ def test_the_control_signal_is_named_for_what_it_is():
     )
     assert _control("dlqr", [0.1, 0.0], actuation="u").signal_label == "u (control input)"
     assert _control("linear", [0.1, 0.0]).signal_label == "u (control input)"  # a law
+
+
+PLAIN = (float, int, bool, str, list, dict, type(None))
+
+
+def _plain(v, where="summary"):
+    assert type(v) in PLAIN, (where, type(v))
+    if isinstance(v, dict):
+        for k, w in v.items():
+            assert type(k) is str
+            _plain(w, f"{where}.{k}")
+    elif isinstance(v, list):
+        for i, w in enumerate(v):
+            _plain(w, f"{where}[{i}]")
+
+
+def test_every_summary_is_plain_python(wang):
+    from gearctl.bifurcation.diagram import study
+    from gearctl.orbits import Shooting, find_orbit
+
+    fast = Shooting(steps_per_period=64)
+    orbit = find_orbit(wang, {"Omega": 1.45}, method=fast)
+    _plain(orbit.summary())
+    st = study(wang, "Omega", (2.1, 1.8), method=fast, sweep=0)
+    assert st.branch.special_points  # a PD: its precision, bracket ... are numbers too
+    _plain(st.branch.summary())
+    fake = types.SimpleNamespace(
+        method="dlqr",
+        target=orbit,
+        open_loop_multipliers=np.array([-2.4 + 0j, 0.1 + 0j]),
+        closed_loop_multipliers=np.array([0.1 + 0.2j, 0.1 - 0.2j]),
+        stabilized=np.bool_(True),
+        final_distance=np.float64(1e-15),
+        control_rms=np.float64(1e-3),
+        control_max=np.float64(5e-3),
+    )
+    _plain(ControlResult.summary(fake))
+
+
+def _cascade(pd_first, pd_other):
+    br = [
+        types.SimpleNamespace(
+            special_points=[
+                types.SimpleNamespace(type="PD", value=a, located=True),
+                types.SimpleNamespace(type="PD", value=b, located=True),
+            ]
+        )
+        for a, b in zip(pd_first, pd_other)
+    ]
+    from gearctl.bifurcation.switching import feigenbaum_ratios
+
+    return types.SimpleNamespace(
+        branches=br, pd_values=tuple(pd_first), ratios=feigenbaum_ratios(pd_first)
+    )
+
+
+def test_the_cascade_ratios_are_labelled_against_feigenbaums_constant():
+    # wang2017's cascade (studies/results/continuation.md)
+    casc = _cascade([1.92194814, 1.81213125, 1.74039767], [1.32461069, 1.56561087, 1.66242064])
+    lines = text.cascade_lines(casc)
+    assert "estimates of Feigenbaum's delta" in lines[1]
+    assert "4.6692016" in lines[1] and "Feigenbaum 1978" in lines[1]
+    d1 = (1.81213125 - 1.92194814) / (1.74039767 - 1.81213125)
+    assert f": {d1:.4g} (" in lines[1]
+    d2 = (1.56561087 - 1.32461069) / (1.66242064 - 1.56561087)
+    assert lines[2].endswith(f"): {d2:.4g}")
+    # the logistic map's first four PD values: two estimates, both printed
+    r = [3.0, 3.449489742783178, 3.544090359551922, 3.564407266095432]
+    lines = text.cascade_lines(_cascade(r, [9, 9, 9, 9]))
+    assert "4.751, 4.656" in lines[1]
+    assert len(lines) == 2  # no second sequence: the other PDs are all one value
