@@ -54,7 +54,7 @@ def mathieu_rows(quick):
                 Om = 2 / np.sqrt(a)
                 eps = q * Om**2 / 2
                 found = linear.fluctuation_borders(
-                    wang, "eps", {"b": 0, "zeta": 0, "Omega": Om}, harmonics=30
+                    wang, "eps", {"b": 0, "zeta": 0, "Omega": Om}, harmonics=30, all=True
                 )
                 v, kind = min(found, key=lambda b: abs(b[0] - eps))
                 rows.append(
