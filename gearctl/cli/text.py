@@ -59,7 +59,9 @@ def stiffness(pair, res):
         f"alpha = {pair.pressure_angle:g} deg, beta = {pair.helix_angle:g} deg, "
         f"x = {pair.x1:g}/{pair.x2:g}",
         f"  contact ratio eps_alpha = {res.contact_ratio:.4f}, overlap eps_beta = "
-        f"{res.overlap_ratio:.4f}, base pitch {pair.base_pitch:.4f} mm",
+        f"{res.overlap_ratio:.4f}, total eps_gamma = {res.total_contact_ratio:.4f} "
+        f"({res.pairs_in_contact[0]} or {res.pairs_in_contact[1]} pairs in contact), base pitch "
+        f"{pair.base_pitch:.4f} mm",
         f"  ISO 6336-1 B: q' = {iso.q_prime:.6f} mm um/N, c'_th = {iso.c_prime_th:.4f}, "
         f"C_M = {iso.C_M:g}, C_R = {iso.C_R:.4f}, C_B = {iso.C_B:.4f}, "
         f"E/E_st = {iso.E_ratio:.4f}, load {iso.load_factor:.4f}",
@@ -123,18 +125,90 @@ def orbit(model, orbit):
     )
 
 
+def largest_multipliers(mu, digits=6, limit=6, floor=0.1, origin=""):
+    """The multipliers, or when there are more than ``limit`` the largest in modulus.
+
+    Shown: those with modulus at least ``floor`` (at least one, at most ``limit``, a complex
+    pair kept whole), largest first, then how many more there are and their largest modulus.
+    """
+    from gearctl.orbits.floquet import format_multipliers
+
+    mu = [complex(m) for m in mu]
+    if len(mu) <= limit:
+        return format_multipliers(mu, digits)
+    order = sorted(mu, key=lambda m: (-abs(m), -m.imag))
+    shown = [m for m in order[:limit] if abs(m) >= floor] or order[:1]
+    rest = order[len(shown) :]
+    for m in list(shown):  # complex pairs kept whole
+        if m.imag and not any(abs(w - m.conjugate()) < 1e-12 for w in shown):
+            i = min(range(len(rest)), key=lambda i: abs(rest[i] - m.conjugate()), default=None)
+            if i is not None and abs(rest[i] - m.conjugate()) < 1e-9 * (1 + abs(m)):
+                shown.append(rest.pop(i))
+    text = format_multipliers(shown, digits)
+    if rest:
+        text += (
+            f" (the {len(shown)} largest in modulus of {len(mu)}{origin}; the other "
+            f"{len(rest)} have |mu| <= {abs(rest[0]):.2g}; all in --json)"
+        )
+    return text
+
+
 def control(model, res):
     from gearctl.orbits.floquet import format_multipliers
 
     capture = f"; capture radius {res.capture_radius:.3g}" if res.capture_radius is not None else ""
+    n, m = len(res.closed_loop_multipliers), len(res.open_loop_multipliers)
+    origin = f": the delay line's {n - m} samples are states of the loop" if n > m else ""
+    closed = largest_multipliers(res.closed_loop_multipliers, 6, origin=origin)
     return (
         f"{model.name}: {res.method} on the period-{res.target.multiple} orbit x*(0) = "
         + ", ".join(f"{v:.8g}" for v in res.target.state0)
         + f"\n  open-loop multipliers:   {format_multipliers(res.open_loop_multipliers, 6)}"
-        f"\n  closed-loop multipliers: {format_multipliers(res.closed_loop_multipliers, 6)}"
-        f"\n  {res.message}; final distance {res.final_distance:.2e}; control RMS "
-        f"{res.control_rms:.4g}, peak {res.control_max:.4g}{capture} ({res.elapsed_s:.2f} s)"
+        f"\n  closed-loop multipliers: {closed}"
+        f"\n  {res.message}; final distance {res.final_distance:.2e}; control signal "
+        f"{res.signal_label}: RMS {res.control_rms:.4g}, peak {res.control_max:.4g}{capture} "
+        f"({res.elapsed_s:.2f} s)"
     )
+
+
+FEIGENBAUM_DELTA = 4.669201609102990
+"""Feigenbaum's constant delta (Feigenbaum 1978), the limit of the cascade's ratios."""
+
+
+def _ratio_text(values):
+    """The ratios of successive PD values, or why there are none."""
+    from gearctl.bifurcation.switching import feigenbaum_ratios
+
+    return ", ".join(f"{r:.4g}" for r in feigenbaum_ratios(values)) or "none (3 PD values needed)"
+
+
+def cascade_lines(casc):
+    """The cascade's PD values and its estimates of Feigenbaum's delta, against the constant."""
+    pd = list(casc.pd_values)
+    lines = [
+        "PD values of the cascade (first PD of each level): "
+        + (", ".join(f"{v:.8g}" for v in pd) or "-"),
+        "  estimates of Feigenbaum's delta, (l_k - l_k-1)/(l_k+1 - l_k): "
+        + _ratio_text(pd)
+        + f" (the limit of an infinite cascade: {FEIGENBAUM_DELTA:.8g}, Feigenbaum 1978)",
+    ]
+    # each level's branch may return to its parent at a second PD point: that sequence too
+    other = []
+    for b, first in zip(casc.branches, pd):
+        pds = [s.value for s in b.special_points if s.type == "PD" and s.located]
+        rest = [v for v in pds if abs(v - first) > 1e-9 * (1 + abs(first))]
+        if len(rest) != 1:
+            break
+        other.append(rest[0])
+    steps = [b - a for a, b in zip(other, other[1:])]
+    if len(other) >= 2 and (all(d > 0 for d in steps) or all(d < 0 for d in steps)):  # monotone
+        lines.append(
+            "  from the other PD of each level ("
+            + ", ".join(f"{v:.8g}" for v in other)
+            + "): "
+            + _ratio_text(other)
+        )
+    return lines
 
 
 def continuation(model, st):
@@ -151,12 +225,7 @@ def continuation(model, st):
                 f"{how} to {s.precision:.1e})"
             )
     if st.cascade is not None:
-        lines.append(
-            "PD values of the cascade: "
-            + ", ".join(f"{v:.8g}" for v in st.cascade.pd_values)
-            + "; Feigenbaum ratios: "
-            + (", ".join(f"{r:.4g}" for r in st.cascade.ratios) or "-")
-        )
+        lines += cascade_lines(st.cascade)
     if st.curves is not None:
         for c in st.curves.curves:
             lines.append(

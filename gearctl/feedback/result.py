@@ -13,6 +13,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from gearctl.io import jsonable
 from gearctl.orbits import PeriodicOrbit
 from gearctl.results import ComplexArray, Result
 from gearctl.simulation import SimulationResult
@@ -171,6 +172,27 @@ class ControlResult(Result):
         """Whether the orbit was stabilised (:attr:`stabilized`)."""
         return self.stabilized
 
+    @property
+    def signal_label(self) -> str:
+        """What the control signal is: ``"δFm (added to Fm = 0.063)"`` or ``"u (control input)"``.
+
+        A parameter actuation (OGY's default ``Fm``; Ott, Grebogi & Yorke 1990) is a
+        perturbation added to the parameter's nominal value, not the parameter; the model's
+        input ``u`` (a correction force added to the right-hand side, or a law of Wang et al.
+        2017) is the signal itself.
+
+        Returns
+        -------
+        str
+            The name, with what it is in parentheses.
+        """
+        name = (self.gains.get("actuation") if isinstance(self.gains, dict) else None) or "u"
+        if name == "u":
+            return "u (control input)"
+        if name in self.params:
+            return f"δ{name} (added to {name} = {float(self.params[name]):.4g})"
+        return f"δ{name} (added to {name})"
+
     def summary(self) -> dict[str, Any]:
         """The CLI's JSON fields.
 
@@ -182,7 +204,7 @@ class ControlResult(Result):
             ``control_rms``, ``control_max``.
         """
         c = lambda mu: [[complex(m).real, complex(m).imag] for m in mu]  # noqa: E731
-        return {
+        out = {
             "method": self.method,
             "target": self.target.summary(),
             "open_loop_multipliers": c(self.open_loop_multipliers),
@@ -192,6 +214,7 @@ class ControlResult(Result):
             "control_rms": self.control_rms,
             "control_max": self.control_max,
         }
+        return jsonable(out)  # plain Python types, no np.float64
 
     def to_dict(self) -> dict[str, Any]:
         """The stored fields as JSON values (``law`` and ``statespace`` are not stored).

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from gearctl.plots.style import axes, axes_grid, state_names
+from gearctl.plots.style import axes, axes_grid, state_names, tidy
 
 
 def _controlled_path(a, run):
@@ -61,11 +61,13 @@ def control_before_after_plot(result, ax: Sequence[Axes] | None = None) -> Figur
         a.legend(loc="best", fontsize=7)
     a0.set_ylabel(names[1])
     fig.suptitle(f"{result.model}: before / after control", fontsize=11)
-    return fig
+    return tidy(fig)
 
 
 def control_signal_plot(result, ax: Axes | None = None) -> Figure:
-    """The actuation of the controlled run (held values drawn as steps).
+    """The actuation of the controlled run (held values drawn as steps), named by
+    :attr:`~gearctl.feedback.result.ControlResult.signal_label` (a parameter's perturbation
+    such as δFm for OGY, or the input u).
 
     Parameters
     ----------
@@ -88,8 +90,10 @@ def control_signal_plot(result, ax: Axes | None = None) -> Figure:
     else:
         ax.plot(t / T, run["u"], lw=0.8)
     ax.set_xlabel("t / T")
-    ax.set_ylabel(result.gains.get("actuation", "u"))
+    label = result.signal_label
+    ax.set_ylabel(label.split(" (")[0])
     ax.set_title(
-        f"control signal: RMS {result.control_rms:.3g}, peak {result.control_max:.3g}", fontsize=10
+        f"control signal {label}: RMS {result.control_rms:.3g}, peak {result.control_max:.3g}",
+        fontsize=10,
     )
-    return fig
+    return tidy(fig)
