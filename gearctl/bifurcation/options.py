@@ -52,7 +52,7 @@ class ContinuationOptions:
     max_angle : float
         Largest angle (rad) between successive tangents; a larger turn halves the step.
     max_multiplier_change : float
-        Largest move of a Floquet multiplier per step, relative to max(1, |mu|); a larger one
+        Largest move of a Floquet multiplier per step, relative to ``max(1, |mu|)``; a larger one
         halves the step.
     locate_tol : float
         Parameter precision to which special points are located.

@@ -1,0 +1,82 @@
+"""Sphinx configuration of gearctl's documentation.
+
+Built with ``sphinx-build -W --keep-going -b html docs docs/_build/html``: offline (no
+intersphinx; MathJax typesets the equations in the reader's browser), nothing computed at build
+time except the CLI reference, which is the ``--help`` text of :func:`gearctl.cli.build_parser`.
+"""
+
+import os
+import sys
+from pathlib import Path
+
+from docutils import nodes
+from docutils.parsers.rst import Directive
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # the checkout documents itself, installed or not
+
+import gearctl  # noqa: E402
+
+project = "gearctl"
+author = "the gearctl developers"
+copyright = "gearctl developers"  # noqa: A001 (Sphinx's name)
+version = release = gearctl.__version__
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "numpydoc",
+]
+
+exclude_patterns = ["_build"]
+templates_path = ["_templates"]
+html_theme = "alabaster"
+html_theme_options = {
+    "description": "Nonlinear dynamics and control of gear pairs",
+    "fixed_sidebar": True,
+    "page_width": "1100px",
+    "sidebar_width": "240px",
+}
+html_sidebars = {"**": ["about.html", "navigation.html", "searchbox.html"]}
+html_static_path = []
+html_show_sourcelink = False
+
+# API reference: one generated page per public name (docs/api/generated, not kept in git)
+autosummary_generate = True
+autosummary_imported_members = True
+autodoc_default_options = {"member-order": "bysource"}
+autodoc_typehints = "none"  # the numpydoc sections give the types
+numpydoc_show_class_members = False  # autodoc lists the members; numpydoc would add stub tables
+numpydoc_xref_param_type = False
+numpydoc_validation_checks = set()  # CI checks the docstrings (tests/unit/test_docstrings.py)
+suppress_warnings = []
+
+
+class CliHelp(Directive):
+    """``.. gearctl-cli::``: the ``--help`` text of ``gearctl`` and of each command, as literal blocks."""
+
+    has_content = False
+
+    def run(self):
+        from gearctl.cli import build_parser
+
+        os.environ["COLUMNS"] = "100"  # argparse wraps at the terminal's width
+        parser = build_parser()
+        sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+        out = []
+        section = nodes.section(ids=["gearctl"])
+        section += nodes.title(text="gearctl")
+        section += nodes.literal_block(text=parser.format_help())
+        out.append(section)
+        for name, command in sub.choices.items():
+            section = nodes.section(ids=[f"gearctl-{name}"])
+            section += nodes.title(text=f"gearctl {name}")
+            section += nodes.literal_block(text=command.format_help())
+            out.append(section)
+        return out
+
+
+def setup(app):
+    """Register the CLI directive."""
+    app.add_directive("gearctl-cli", CliHelp)
