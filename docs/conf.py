@@ -77,6 +77,45 @@ class CliHelp(Directive):
         return out
 
 
+def _imported(name):
+    """The object a dotted ``gearctl.`` name refers to (a module, or attributes of one), or None."""
+    import importlib
+
+    parts = name.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        try:
+            for attr in parts[i:]:
+                obj = getattr(obj, attr)
+        except AttributeError:
+            return None
+        return obj
+    return None
+
+
+def _documented_alias(app, env, node, contnode):
+    """Resolve ``gearctl.X`` (a top-level name) or ``gearctl.a.module.X`` to the page where the same
+    object is documented (its subpackage's name), so that the docstrings' references are links."""
+    target = node.get("reftarget", "")
+    if node.get("refdomain") != "py" or not target.startswith("gearctl."):
+        return None
+    obj = _imported(target)
+    if obj is None:
+        return None
+    domain = env.get_domain("py")
+    short = target.rsplit(".", 1)[-1]
+    for name in sorted(domain.objects, key=len):
+        if name != target and name.rsplit(".", 1)[-1] == short and _imported(name) is obj:
+            return domain.resolve_xref(
+                env, node["refdoc"], app.builder, node["reftype"], name, node, contnode
+            )
+    return None
+
+
 def setup(app):
-    """Register the CLI directive."""
+    """Register the CLI directive and the resolver of re-exported names."""
     app.add_directive("gearctl-cli", CliHelp)
+    app.connect("missing-reference", _documented_alias)
