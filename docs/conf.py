@@ -31,6 +31,7 @@ extensions = [
 
 exclude_patterns = ["_build"]
 templates_path = ["_templates"]
+highlight_language = "text"  # "::" blocks are commands or output; code blocks name their language
 html_theme = "alabaster"
 html_theme_options = {
     "description": "Nonlinear dynamics and control of gear pairs",
@@ -53,6 +54,13 @@ numpydoc_validation_checks = set()  # CI checks the docstrings (tests/unit/test_
 suppress_warnings = []
 
 
+def _text_block(text):
+    """A literal block shown as plain text (no syntax highlighting)."""
+    block = nodes.literal_block(text=text)
+    block["language"] = "text"
+    return block
+
+
 class CliHelp(Directive):
     """``.. gearctl-cli::``: the ``--help`` text of ``gearctl`` and of each command, as literal blocks."""
 
@@ -61,19 +69,24 @@ class CliHelp(Directive):
     def run(self):
         from gearctl.cli import build_parser
 
-        os.environ["COLUMNS"] = "100"  # argparse wraps at the terminal's width
         parser = build_parser()
         sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
-        out = []
-        section = nodes.section(ids=["gearctl"])
-        section += nodes.title(text="gearctl")
-        section += nodes.literal_block(text=parser.format_help())
-        out.append(section)
-        for name, command in sub.choices.items():
-            section = nodes.section(ids=[f"gearctl-{name}"])
-            section += nodes.title(text=f"gearctl {name}")
-            section += nodes.literal_block(text=command.format_help())
-            out.append(section)
+        pages = [("gearctl", "gearctl", parser)]
+        pages += [(f"gearctl-{name}", f"gearctl {name}", p) for name, p in sub.choices.items()]
+        columns = os.environ.get("COLUMNS")
+        os.environ["COLUMNS"] = "80"  # argparse wraps at the terminal's width; 80 fits the page
+        try:
+            out = []
+            for ident, title, command in pages:
+                section = nodes.section(ids=[ident])
+                section += nodes.title(text=title)
+                section += _text_block(command.format_help())
+                out.append(section)
+        finally:
+            if columns is None:
+                os.environ.pop("COLUMNS")
+            else:
+                os.environ["COLUMNS"] = columns
         return out
 
 
