@@ -11,6 +11,7 @@ values from the previous orbit) at the same number of points, which finds no fol
 Run: ``python benchmarks/continuation.py [--quick]``.
 """
 
+import argparse
 import subprocess
 import sys
 import time
@@ -46,7 +47,16 @@ def natural(model, method, values):
 
 
 def main():
-    quick = "--quick" in sys.argv
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="only the 64-step shooting branch and its baseline (skip 256 steps and collocation)",
+    )
+    args = ap.parse_args()
+    quick = args.quick
     model = load_model("wang2017")
     print(
         f"{'method':>28} {'points':>6} {'time s':>7} {'points/s':>8} {'Newton':>7} {'ms/step':>8}  end; special points"

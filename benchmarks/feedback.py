@@ -10,6 +10,7 @@
 Prints ratios (baseline time / ours). Run: ``python benchmarks/feedback.py``.
 """
 
+import argparse
 import time
 
 import numpy as np
@@ -42,6 +43,10 @@ def best(f, repeat=3):
 
 
 def main():
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.parse_args()
     model = load_model("wang2017")
     p = model.parameter_values(SEC32)
     orbit = find_orbit(model, SEC32)

@@ -16,7 +16,7 @@ warm-up (compilation and graph building excluded; they are printed separately).
 Run: ``python benchmarks/orbit.py [--quick]``.
 """
 
-import sys
+import argparse
 import time
 
 import numpy as np
@@ -82,7 +82,12 @@ def timed(fn, repeat):
 
 
 def main():
-    quick = "--quick" in sys.argv
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--quick", action="store_true", help="Omega = 1.45 only, fewer repeats")
+    args = ap.parse_args()
+    quick = args.quick
     model = load_model("wang2017")
     omegas = [1.45] if quick else [1.2, 1.45, 1.8, 2.5]
     repeat = 2 if quick else 5

@@ -7,7 +7,7 @@ stroboscopic samples (both against a cvodes run at rtol 1e-12).
 Run: ``python benchmarks/simulate.py [--quick]``.
 """
 
-import sys
+import argparse
 import time
 
 import numpy as np
@@ -24,7 +24,12 @@ def rhs(t, z, zeta, eps, Fm, Fah, b, Om):
 
 
 def main():
-    quick = "--quick" in sys.argv
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--quick", action="store_true", help="Omega = 1.2 only")
+    args = ap.parse_args()
+    quick = args.quick
     model = load_model("wang2017")
     omegas = [1.2] if quick else [0.8, 1.2, 2.0]
     N, M = (300, 100)

@@ -13,7 +13,7 @@ runs all 400 columns. Border accuracy is measured on those columns against refer
 Run: ``python benchmarks/stability.py [--quick] [--full]``.
 """
 
-import sys
+import argparse
 import time
 
 import numpy as np
@@ -50,7 +50,17 @@ def border_error(found, reference, lo, hi):
 
 
 def main():
-    quick, full = "--quick" in sys.argv, "--full" in sys.argv
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--quick", action="store_true", help="a 100 x 100 chart, every 10th Floquet column"
+    )
+    ap.add_argument(
+        "--full", action="store_true", help="time every Floquet column (about 23 minutes)"
+    )
+    args = ap.parse_args()
+    quick, full = args.quick, args.full
     n = 100 if quick else 400
     every = 1 if full else (10 if quick else 20)
     model = load_model("zajicek2017")

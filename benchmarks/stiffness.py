@@ -7,8 +7,8 @@ the time of each, their ratio and the largest relative difference of the single-
 Run: ``python benchmarks/stiffness.py [--quick]``.
 """
 
+import argparse
 import math
-import sys
 import time
 
 import numpy as np
@@ -61,7 +61,12 @@ def quad_tooth(pair, i, phi, E, nu, bore_radius):
 
 
 def main():
-    quick = "--quick" in sys.argv
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--quick", action="store_true", help="fewer points and repeats")
+    args = ap.parse_args()
+    quick = args.quick
     pair, E, nu = GearPair(35, 58, 3.0, 20.0), 206000.0, 0.3
     bore = (pair.root_radius(1) / 2, pair.root_radius(2) / 2)
     pem = PemPair(pair, E, nu, bore)

@@ -10,8 +10,8 @@ cvodes at rtol 1e-12).
 Run: ``python benchmarks/sweep.py [--quick]``.
 """
 
+import argparse
 import os
-import sys
 import time
 
 import numpy as np
@@ -32,7 +32,14 @@ def distance(a, b, period):
 
 
 def main():
-    quick = "--quick" in sys.argv
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--quick", action="store_true", help="SciPy on every 40th value, gearctl on every core only"
+    )
+    args = ap.parse_args()
+    quick = args.quick
     model = load_model("wang2017")
     N, M = 300, 100
     values = np.linspace(0.5, 2.5, 201)
