@@ -38,6 +38,7 @@ def test_models_json(capsys):
     assert names == [
         "samani2021-case1",
         "samani2021-case2",
+        "template",  # the model file the README walks through
         "wang2017",
         "wang2017-gears",
         "zajicek2017",

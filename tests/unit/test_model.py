@@ -12,6 +12,7 @@ def test_builtin_models_load_with_citations():
     assert builtin_names() == [
         "samani2021-case1",
         "samani2021-case2",
+        "template",  # the model file the README walks through
         "wang2017",
         "wang2017-gears",
         "zajicek2017",
