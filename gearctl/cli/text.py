@@ -160,7 +160,7 @@ def continuation(model, st):
     if st.curves is not None:
         for c in st.curves.curves:
             lines.append(
-                f"{c['type']} curve in ({st.param}, {st.curves.param2}): "
+                f"{c.type} curve in ({st.param}, {st.curves.param2}): "
                 + ", ".join(f"({v:.6g}, {v2:.4g})" for v, v2 in c.points)
             )
     return "\n".join(lines)
