@@ -215,3 +215,32 @@ def test_benchmark_help_prints_usage_and_exits(script):
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith(f"usage: {script.name}")
+
+
+def test_toml_blocks_are_quoted_from_the_template():
+    template = (ROOT / "models" / "template.toml").read_text(encoding="utf-8").splitlines()
+    quoted = [
+        code for _, lang, code, _ in blocks(README.read_text(encoding="utf-8")) if lang == "toml"
+    ]
+    assert quoted
+    for code in quoted:
+        k = 0
+        for line in code.splitlines():
+            while k < len(template) and template[k] != line:
+                k += 1
+            assert k < len(template), (
+                f"README's template line not in models/template.toml: {line!r}"
+            )
+
+
+def test_template_uses_every_field_of_a_model_file():
+    import tomllib
+
+    from gearctl.model import files, schema
+
+    data = tomllib.loads((ROOT / "models" / "template.toml").read_text(encoding="utf-8"))
+    assert set(data) == files._TOP  # every top-level field ([geometry] has its own section)
+    used = set().union(*(row.keys() for row in data["parameters"]))
+    assert used == schema.PARAMETER_KEYS
+    model = files.load_model("template")
+    assert model.name == "template" and model.meta["report"]["param"] == "Omega"
