@@ -1,7 +1,7 @@
 """The README as a tested tutorial: every ```bash and ```python block runs as written.
 
 Each ``##`` section of the README is one test. Its blocks run in order, in a fresh copy of the
-repository (a temporary folder, so nothing is written into the tree), with the Python running
+repository (git's tracked files in a temporary folder, so nothing is written into the tree), with the Python running
 this test first on ``PATH`` (the activated virtual environment of the README's "Set up"):
 
 - a ```bash block runs in one ``bash`` (``set -eo pipefail``), with the copy as working folder;
@@ -105,13 +105,31 @@ def sections():
 
 
 def _copy(dest):
-    def ignore(folder, names):
-        rel = Path(folder).relative_to(ROOT)
-        return [
-            n for n in names if n in IGNORED or str(rel / n) in IGNORED or n.endswith(".egg-info")
-        ]
+    """The files a fresh clone has (git's tracked files), else the tree without build output."""
+    try:
+        listed = subprocess.run(
+            ["git", "-C", str(ROOT), "ls-files", "-z"], capture_output=True, check=True, timeout=60
+        ).stdout.decode()
+    except (OSError, subprocess.SubprocessError):
+        listed = ""
+    files = [f for f in listed.split("\0") if f]
+    if not files:
 
-    shutil.copytree(ROOT, dest, symlinks=True, ignore=ignore)
+        def ignore(folder, names):
+            rel = Path(folder).relative_to(ROOT)
+            return [
+                n
+                for n in names
+                if n in IGNORED or str(rel / n) in IGNORED or n.endswith(".egg-info")
+            ]
+
+        shutil.copytree(ROOT, dest, symlinks=True, ignore=ignore)
+        return
+    for name in files:
+        src, dst = ROOT / name, dest / name
+        if src.is_file():
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst)
 
 
 def _env():
