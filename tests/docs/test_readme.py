@@ -201,7 +201,10 @@ def test_readme_section_runs_as_written(section, tmp_path):
             lines = [x for x in code.splitlines() if x.strip() not in (SETUP, TESTS)]
             cmd = ["bash", "-c", "set -eo pipefail\n" + "\n".join(lines)]
         else:
-            script = tmp_path / f"block{k}.py"
+            # Not beside the clone: a script's folder leads sys.path, and the clone's folder
+            # "gearctl" there would shadow the installed package as a namespace package.
+            script = tmp_path / "blocks" / f"block{k}.py"
+            script.parent.mkdir(exist_ok=True)
             script.write_text(code, encoding="utf-8")
             cmd = [sys.executable, str(script)]
         proc = subprocess.run(
