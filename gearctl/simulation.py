@@ -189,6 +189,7 @@ def simulate(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     u: Any = None,
+    progress: Any = None,
 ) -> SimulationResult:
     r"""Integrate ``model`` over ``transient + periods`` excitation periods from ``x0`` at ``t = 0``.
 
@@ -217,6 +218,12 @@ def simulate(
         Absolute tolerance of ``cvodes`` and ``scipy``.
     u : sequence, optional
         Constant input values (default zero).
+    progress : callable, optional
+        ``progress(done, total)`` in periods of ``transient + periods``: for ``rk4`` between
+        chunks of the engine's run (a long run is then split at whole periods, where the
+        contact state is read again from the state: the same numbers unless the state lies
+        exactly on a contact boundary at a period's end), for ``scipy`` as the integration
+        passes each period; not for ``cvodes``.
 
     Returns
     -------
@@ -245,12 +252,23 @@ def simulate(
     T = model.excitation_period(p)
     if method == "rk4":
         xs, q = rk4_trajectory(
-            model, p, x0, uv, transient, periods, steps_per_period, samples_per_period
+            model, p, x0, uv, transient, periods, steps_per_period, samples_per_period, progress
         )
         options = {"steps_per_period": steps_per_period}
     else:
         xs, q, options = _run_adaptive(
-            model, p, x0, uv, T, transient, periods, samples_per_period, method, rtol, atol
+            model,
+            p,
+            x0,
+            uv,
+            T,
+            transient,
+            periods,
+            samples_per_period,
+            method,
+            rtol,
+            atol,
+            progress,
         )
     xs = _finite(xs, "the simulation", model.name)
     t = T * (transient + np.arange(periods * samples_per_period + 1) / samples_per_period)
@@ -294,6 +312,7 @@ def rk4_trajectory(
     periods: int,
     steps: int,
     samples: int,
+    progress: Any = None,
 ) -> tuple[np.ndarray, float]:
     r"""The engine's RK4 run that :func:`simulate` makes: a transient, then sampled periods.
 
@@ -315,6 +334,9 @@ def rk4_trajectory(
         RK4 steps per excitation period; a multiple of ``samples``.
     samples : int
         Samples per kept period.
+    progress : callable, optional
+        ``progress(done, total)`` in periods, called between chunks of the run (see
+        :data:`CHUNK_STEPS`); without it the run is one call per phase.
 
     Returns
     -------
@@ -335,20 +357,43 @@ def rk4_trajectory(
             f"steps_per_period ({steps}) must be a multiple of samples_per_period ({samples})"
         )
     eng = engine(model)
+    total = transient + periods
+    chunk = total if progress is None else max(1, CHUNK_STEPS // steps)  # periods per call
     x = x0
-    if transient:
-        run = eng.run(x0[None], p[None], u[None], steps_per_period=steps, count=transient * steps)
+    if progress is not None:
+        progress(0, total)
+    for k in range(0, transient, chunk):
+        n = min(chunk, transient - k)
+        run = eng.run(
+            x[None], p[None], u[None], steps_per_period=steps, count=n * steps, k0=k * steps
+        )
         x = _finite(run.x[0], "the transient", model.name)
-    run = eng.run(
-        x[None],
-        p[None],
-        u[None],
-        steps_per_period=steps,
-        count=periods * steps,
-        k0=transient * steps,
-        every=steps // samples,
-    )
-    return np.hstack([x[:, None], run.samples[0].T]), float(run.quad[0].sum())
+        if progress is not None:
+            progress(k + n, total)
+    kept, quads = [x[:, None]], []
+    for k in range(transient, total, chunk):
+        n = min(chunk, total - k)
+        run = eng.run(
+            x[None],
+            p[None],
+            u[None],
+            steps_per_period=steps,
+            count=n * steps,
+            k0=k * steps,
+            every=steps // samples,
+        )
+        x = run.x[0]
+        kept.append(run.samples[0].T)
+        quads.append(run.quad[0])
+        if progress is not None:
+            progress(k + n, total)
+    # one sum over all periods' quadratures, in order: the same float as one run's
+    return np.hstack(kept), float(np.concatenate(quads).sum())
+
+
+CHUNK_STEPS = 1_000_000
+"""RK4 steps per engine call when :func:`rk4_trajectory` reports progress (0.1 to 0.2 s for
+``wang2017``): the progress is reported between calls, never inside the engine's loop."""
 
 
 CVODES_MIN_STEP = 1e-16
@@ -365,7 +410,7 @@ def _cvodes_reason(exc):
     return last if len(last) <= 200 else last[:197] + "..."
 
 
-def _run_adaptive(model, p, x0, u, T, transient, periods, samples, method, rtol, atol):
+def _run_adaptive(model, p, x0, u, T, transient, periods, samples, method, rtol, atol, progress):
     f = model.functions
     n = len(model.states)
     t_keep = T * (transient + np.arange(periods * samples + 1) / samples)
@@ -408,7 +453,17 @@ def _run_adaptive(model, p, x0, u, T, transient, periods, samples, method, rtol,
         return xs, float(np.array(out["qf"])[0, -1]), {"rtol": rtol, "atol": atol}
     from scipy.integrate import solve_ivp
 
+    total = transient + periods
+    passed = [0, 0.0]  # periods reported, and when (perf_counter)
+    if progress is not None:
+        progress(0, total)
+
     def rhs(t, z):
+        if progress is not None and t >= (passed[0] + 1) * T:  # a period passed: report it
+            now = time.perf_counter()
+            if now - passed[1] > 0.1:  # at most ten redraws a second
+                passed[:] = min(int(t / T), total), now
+                progress(passed[0], total)
         return np.r_[np.array(f.rhs(t, z[:n], p, u)).ravel(), float(f.output(t, z[:n], p)) ** 2]
 
     def blowup(t, z):  # a terminal event: the state left |x| <= BLOWUP (the quadrature aside)
@@ -438,4 +493,6 @@ def _run_adaptive(model, p, x0, u, T, transient, periods, samples, method, rtol,
         sol = solve((0.0, t_keep[0]), z0)
         z0 = np.r_[sol.y[:n, -1], 0.0]
     sol = solve((t_keep[0], t_keep[-1]), z0, t_eval=t_keep)
+    if progress is not None:
+        progress(total, total)
     return sol.y[:n], float(sol.y[n, -1]), {"rtol": rtol, "atol": atol}

@@ -50,6 +50,8 @@ log = logging.getLogger(__name__)
 _FLAGS = ["-shared", "-fPIC"]
 _LARGE = 200_000  # characters of C: above, -O1
 _TIMEOUT = 300.0  # seconds a compilation may take (GEARCTL_COMPILE_TIMEOUT)
+_RATE_O2 = (0.2, 0.4)  # seconds per kB of C at -O2 (expected_seconds)
+_RATE_O1 = (0.02, 0.05)  # and at -O1, above _LARGE
 _warned = set()
 _private = {}  # refused cache folder -> the private temporary folder used instead
 _verified = {}  # library path -> (device, inode, size, mtime) of the file whose hash matched
@@ -301,8 +303,47 @@ def _run_compiler(command, timeout, cwd):
     return proc.returncode, err
 
 
+def expected_seconds(characters: int) -> tuple[float, float]:
+    """The range of seconds a compilation of ``characters`` of C is expected to take.
+
+    Measured with gcc on a 2-core machine: the engines of wang2017 (86 kB of C), wang2017-gears
+    (97 kB) and zajicek2017 (158 kB) compile at ``-O2`` in 18, 38 and 46 s (0.2 to 0.4 s per
+    kB, the spread from the machine's load); above 200 kB, at ``-O1``, about 0.02 to 0.05 s
+    per kB (the module notes).
+
+    Parameters
+    ----------
+    characters : int
+        Length of the C source.
+
+    Returns
+    -------
+    (float, float)
+        Lower and upper estimate in seconds.
+    """
+    low, high = _RATE_O1 if characters > _LARGE else _RATE_O2
+    kb = characters / 1000
+    return max(1.0, low * kb), max(2.0, high * kb)
+
+
+def _announce(label, source, lib):
+    """The one-line notice that a compilation starts (:func:`gearctl.progress.notice`)."""
+    from gearctl.progress import notice
+
+    low, high = expected_seconds(len(source))
+    folder = str(lib.parent)
+    home = str(Path.home())
+    if folder.startswith(home + os.sep):
+        folder = "~" + folder[len(home) :]
+    notice(
+        f"compiling {label} to C ({len(source) // 1000} kB), about {low:.0f}-{high:.0f} s; "
+        f"cached in {folder}, so the next run starts at once"
+    )
+
+
 def _build(cc, source, flags, lib, label):
     """Compile ``source`` into the cache entry ``lib`` and record its hash; True on success."""
+    _announce(label, source, lib)
     started = time.perf_counter()
     flags = ["-O1" if len(source) > _LARGE else "-O2", *_FLAGS, *flags]
     timeout = compile_timeout()
@@ -474,6 +515,7 @@ def compiled(*functions: ca.Function) -> ca.Function | tuple[ca.Function, ...]:
         loaded(
             generated_source(*functions),
             lambda lib: tuple(ca.external(f.name(), str(lib)) for f in functions),
+            label="the functions " + ", ".join(f.name() for f in functions),
         )
         if compiler()
         else None
