@@ -106,6 +106,33 @@ def part(
     return stage
 
 
+def counter(progress: Callable[[int, int], None] | None, total: int) -> Callable[[], None]:
+    """``advance()``: one more of ``total`` stages done, reported to ``progress`` (if any).
+
+    Parameters
+    ----------
+    progress : callable or None
+        ``progress(done, total)``.
+    total : int
+        Number of stages.
+
+    Returns
+    -------
+    callable
+        ``advance()``, which reports ``(done, total)`` after counting one more stage.
+    """
+    done = [0]
+
+    def advance() -> None:
+        done[0] = min(done[0] + 1, total)
+        if progress is not None:
+            progress(done[0], total)
+
+    if progress is not None:
+        progress(0, total)
+    return advance
+
+
 class ProgressBar:
     """``bar(done, total)`` redraws ``label [#####.....] done/total  rate/s  ETA``.
 
@@ -153,7 +180,7 @@ class ProgressBar:
         eta = "   ... left" if math.isnan(left) else f"{left:6.1f} s left"
         if self.percent and total:
             count = f"{100 * done / total:5.1f} %"
-            speed = f"{100 * rate / total:6.2f} %/s"
+            speed = f"{100 * rate / total:6.1f} %/s"
         else:
             count, speed = f"{done}/{total}", f"{rate:7.1f}/s"
         self.stream.write(

@@ -235,6 +235,8 @@ def two_parameter(
         except NumericalError as exc:
             failed.append(f"{param2} = {v2:g}: {exc}")
             branches.append(None)
+            if progress is not None:
+                progress(i + 1, values2.size)
             continue
         guess = orbit
         branches.append(branch)

@@ -96,6 +96,14 @@ def default_values2(model, param2: str, params: dict | None = None) -> list[floa
     return np.linspace(0.75 * v2, 1.25 * v2, 11).tolist()
 
 
+def _stages(progress, shares):
+    """``stage(k)``: the ``progress`` callable of stage ``k`` of work ``shares[k]``."""
+    from gearctl.progress import part
+
+    total = sum(shares)
+    return lambda k: part(progress, sum(shares[:k]), shares[k], total)
+
+
 def study(
     model,
     param: str,
@@ -110,6 +118,7 @@ def study(
     param2: str | None = None,
     values2: Sequence[float] | None = None,
     sweep: int = 0,
+    progress: Any = None,
 ) -> BifurcationStudy:
     """Continue periodic orbits in ``param``, with the optional cascade, curves and sweep.
 
@@ -139,6 +148,10 @@ def study(
         Values of ``param2`` (default :func:`default_values2`: ±25 %, 11 values).
     sweep : int
         Number of values of a brute-force sweep over the interval (0: none).
+    progress : callable, optional
+        ``progress(done, total)`` over the whole study, in per mille of a branch's work:
+        the branch counts 1, the cascade ``levels``, the curves one per value of ``param2``
+        and the sweep 1 (:func:`gearctl.progress.part`).
 
     Returns
     -------
@@ -152,22 +165,45 @@ def study(
         raise InputError(f"switch: expected None or 'PD', got {switch!r}")
     values2 = default_values2(model, param2, params) if param2 and values2 is None else values2
     common = {"method": method, "options": options}
-    branch = continuation(model, param, values, params, multiple=multiple, **common)
+    shares = [1, levels if switch == "PD" else 0, len(values2) if param2 else 0, int(sweep > 0)]
+    stage = _stages(progress, shares)
+    branch = continuation(
+        model, param, values, params, multiple=multiple, progress=stage(0), **common
+    )
     log.info("branch in %s: %d points, end: %s", param, len(branch.points), branch.end_reason)
     casc = None
-    if switch == "PD":
+    if switch == "PD":  # the cascade reports when it ends
         casc = cascade(model, param, values, params, levels=levels, start=branch, **common)
+        if progress is not None:
+            stage(1)(1, 1)
     curves = None
     if param2:
         curves = two_parameter(
-            model, param, values, param2, values2, params, multiple=multiple, **common
+            model,
+            param,
+            values,
+            param2,
+            values2,
+            params,
+            multiple=multiple,
+            progress=stage(2),
+            **common,
         )
     brute = None
     if sweep:
         from gearctl.sweeps import sweep as brute_force
 
         grid = np.linspace(min(values), max(values), sweep)
-        brute = brute_force(model, param, grid, params, direction="both", transient=200, periods=32)
+        brute = brute_force(
+            model,
+            param,
+            grid,
+            params,
+            direction="both",
+            transient=200,
+            periods=32,
+            progress=stage(3),
+        )
     branches = tuple(casc.branches) if casc is not None else (branch,)
     return BifurcationStudy(
         model=model.name,

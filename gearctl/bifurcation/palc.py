@@ -90,7 +90,9 @@ def continuation(
     options : ContinuationOptions, optional
         Step control, detection and location settings.
     progress : callable, optional
-        ``progress(done, total)`` with ``done`` the fraction of the interval covered (per mille).
+        ``progress(done, total)`` after each accepted point, in per mille (``total`` 1000):
+        the larger of the fraction of the way from the first point to ``values[1]`` and the
+        fraction of ``options.max_points`` used, never decreasing (a fold turns back).
 
     Returns
     -------
@@ -115,7 +117,7 @@ def continuation(
         model, method, param, (lo, hi), dict(params or {}), multiple, start, uv, opts
     )
     walk = _Walk(prob, first, h0, opts)
-    end_reason = walk.run((min(lo, hi), max(lo, hi)), progress)
+    end_reason = walk.run((min(lo, hi), max(lo, hi)), progress, hi)
     logger.debug("%s branch in %s: %d points, %s", model.name, param, len(walk.points), end_reason)
     return walk.branch(end_reason, method, param, (lo, hi), started)
 
@@ -254,14 +256,21 @@ class _Walk:
         self.orbits = [KeptOrbit(0, *first.orbit)]
         self.special = []
 
-    def run(self, bounds, progress):
-        """Step until the branch ends; the end reason."""
+    def run(self, bounds, progress, target):
+        """Step until the branch ends; the end reason. ``progress`` gets the per mille done
+        (towards ``target`` or ``max_points``, whichever is nearer to the end)."""
+        z0, done = self.first.z[-1], 0
         while len(self.points) < self.opts.max_points:
             reason = self.step(bounds)
             if reason is not None:
+                if progress is not None:
+                    progress(1000, 1000)
                 return reason
             if progress is not None:
-                progress(int(1000 * (self.a.z[-1] - bounds[0]) / (bounds[1] - bounds[0])), 1000)
+                way = (self.a.z[-1] - z0) / (target - z0) if target != z0 else 1.0
+                used = len(self.points) / self.opts.max_points
+                done = max(done, int(1000 * min(max(way, used, 0.0), 1.0)))
+                progress(done, 1000)
         return "maximum number of points"
 
     def step(self, bounds):

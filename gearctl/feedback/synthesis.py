@@ -200,6 +200,7 @@ def stabilise(
     seed: int = 1,
     capture: bool = True,
     robustness: bool = True,
+    progress: Any = None,
 ) -> ControlResult:
     r"""Design a controller and verify it on the nonlinear system.
 
@@ -238,6 +239,9 @@ def stabilise(
         Compute the capture radius (sampled loops except OGY).
     robustness : bool, optional
         Run the loop under the model's stochastic perturbations (sampled loops).
+    progress : callable, optional
+        ``progress(done, total)`` over the stages: target, design, controlled run, capture
+        radius, robustness (the laws: uncontrolled run, controlled run, orbit).
 
     Returns
     -------
@@ -262,7 +266,7 @@ def stabilise(
     p = model.parameter_values(params)
     if method in LAWS:
         return _stabilise_law(
-            model, params, p, method, multiple, gain, float(phase), periods, started
+            model, params, p, method, multiple, gain, float(phase), periods, started, progress
         )
     return _stabilise_sampled(
         model,
@@ -280,6 +284,7 @@ def stabilise(
         capture=capture,
         robustness=robustness,
         started=started,
+        progress=progress,
     )
 
 
@@ -300,8 +305,12 @@ def _stabilise_sampled(
     capture,
     robustness,
     started,
+    progress=None,
 ):
     """Target -> linearise -> design -> verify, for the methods of :data:`SAMPLED`."""
+    from gearctl.progress import counter
+
+    advance = counter(progress, 5)
     if method != "ogy" and actuation != "u":
         raise InputError(
             f"{method}: the actuation is the model's input u (a parameter is OGY's actuation)"
@@ -310,6 +319,7 @@ def _stabilise_sampled(
         raise InputError("ogy: the parameter is changed once per orbit period (holds = 1)")
     actuation_index(model, actuation)  # before the orbit search: a model without it fails at once
     target, lin = _linearised_target(model, params, multiple, guess, holds, actuation, steps)
+    advance()
     log.debug(
         "%s: target of period %g, |mu| max %.4g",
         method,
@@ -318,6 +328,7 @@ def _stabilise_sampled(
     )
     design = DESIGNS[method](model, p, target, lin, gain)
     law = SampledLaw(design.terms, lin, design.bound, design.rule)
+    advance()
     opts = {
         "holds": holds,
         "actuation": actuation,
@@ -328,10 +339,13 @@ def _stabilise_sampled(
     }
     uncontrolled, X, A = _controlled_run(model, params, p, method, target, law, opts)
     log.debug("%s: controlled run of %d periods done", method, opts["periods"])
+    advance()
     radius = capture_radius(model, p, law, target, steps) if capture and method != "ogy" else None
+    advance()
     deviation = (
         stochastic_deviation(model, p, law, target, periods, steps, seed) if robustness else {}
     )
+    advance()
     return _sampled_result(
         model,
         p,
@@ -493,20 +507,27 @@ def _settled_orbit(controlled, over, tail, method, reference):
     return period, find_orbit(controlled, over, multiple=period, guess=guess, throw=False)
 
 
-def _stabilise_law(model, params, p, method, multiple, gain, phase, periods, started):
+def _stabilise_law(
+    model, params, p, method, multiple, gain, phase, periods, started, progress=None
+):
     """The laws of Wang et al. (2017): simulate the derived model from zero, find its orbit."""
     from gearctl.orbits import find_orbit
+    from gearctl.progress import counter
     from gearctl.simulation import simulate
 
+    advance = counter(progress, 3)
     reference = find_orbit(model, params, multiple=multiple) if method == "linear" else None
     controlled = law_model(model, method, gain, reference=reference, multiple=multiple, phase=phase)
     pc = np.r_[p, [gain] + ([phase] if method == "phase" else [])]
     over = controlled.parameter_dict(pc)
     uncontrolled = simulate(model, params, transient=200, periods=max(50, 4 * multiple))
+    advance()
     sim = simulate(controlled, over, transient=0, periods=_LAW_TRANSIENT + periods)
+    advance()
     period, target = _settled_orbit(
         controlled, over, sim.poincare[:, _LAW_TRANSIENT:], method, reference
     )
+    advance()
     n_open = period * (multiple if method == "phase" else 1) if period else 1
     open_orbit = reference or find_orbit(model, params, multiple=n_open, throw=False)
     lf = law_function(controlled)

@@ -312,6 +312,7 @@ def stability_chart(
     harmonics: int = HARMONICS,
     samples: int | None = None,
     steps: int = 256,
+    progress: Any = None,
 ) -> StabilityChart:
     r"""Stability of the periodic solution of a linear model over a (``param``, ``param2``) grid.
 
@@ -333,6 +334,8 @@ def stability_chart(
         FFT samples per period (default max(256, 8N + 8)).
     steps : int
         RK4 steps per period of the monodromy (``floquet``).
+    progress : callable, optional
+        ``progress(done, total)`` over the values of ``param`` (the chart's columns).
 
     Returns
     -------
@@ -377,7 +380,7 @@ def stability_chart(
     affine = is_affine(model, param2)
     runner = {"pgf": _chart_pgf, "floquet": _chart_floquet, "hill": _chart_hill}[method]
     unstable, borders = runner(
-        model, base, x_ref, param, values, param2, values2, N, K, steps, affine
+        model, base, x_ref, param, values, param2, values2, N, K, steps, affine, progress
     )
     options = {"harmonics": N, "samples": K} if method != "floquet" else {"steps_per_period": steps}
     return StabilityChart(
@@ -396,7 +399,9 @@ def stability_chart(
     )
 
 
-def _chart_pgf(model, base, x_ref, param, values, param2, values2, N, K, steps, affine):
+def _chart_pgf(
+    model, base, x_ref, param, values, param2, values2, N, K, steps, affine, progress=None
+):
     i2 = model.parameter_names.index(param2)
     unstable = np.zeros((values2.size, values.size), bool)
     borders = []
@@ -437,6 +442,8 @@ def _chart_pgf(model, base, x_ref, param, values, param2, values2, N, K, steps, 
                             kind,
                         )
                     )
+        if progress is not None:
+            progress(c + 1, values.size)
     return unstable, borders
 
 
@@ -450,7 +457,9 @@ def _implicit_functions(model, P, x_ref, N, K):
     return out
 
 
-def _chart_floquet(model, base, x_ref, param, values, param2, values2, N, K, steps, affine):
+def _chart_floquet(
+    model, base, x_ref, param, values, param2, values2, N, K, steps, affine, progress=None
+):
     n = len(model.states)
     unstable = np.zeros((values2.size, values.size), bool)
     borders = []
@@ -473,10 +482,14 @@ def _chart_floquet(model, base, x_ref, param, values, param2, values2, N, K, ste
                         float(v), float(brentq(fun, values2[a], values2[a + 1], xtol=1e-12)), kind
                     )
                 )
+        if progress is not None:
+            progress(c + 1, values.size)
     return unstable, borders
 
 
-def _chart_hill(model, base, x_ref, param, values, param2, values2, N, K, steps, affine):
+def _chart_hill(
+    model, base, x_ref, param, values, param2, values2, N, K, steps, affine, progress=None
+):
     unstable = np.zeros((values2.size, values.size), bool)
     borders = []
     for c, v in enumerate(values):
@@ -492,6 +505,8 @@ def _chart_hill(model, base, x_ref, param, values, param2, values2, N, K, steps,
             borders.append(
                 Border(float(v), float(0.5 * (values2[a] + values2[a + 1])), "2T" if half else "T")
             )
+        if progress is not None:
+            progress(c + 1, values.size)
     return unstable, borders
 
 

@@ -51,6 +51,7 @@ def run(args):
     from gearctl.bifurcation import ContinuationOptions
     from gearctl.bifurcation.diagram import study
     from gearctl.orbits import Collocation, Shooting
+    from gearctl.progress import ProgressBar
 
     model, params = load(args)
     method = (
@@ -59,20 +60,25 @@ def run(args):
         else Shooting(steps_per_period=args.steps)
     )
     out = Output(args)
-    st = study(
-        model,
-        args.param,
-        args.values,
-        params,
-        method=method,
-        multiple=args.multiple,
-        options=ContinuationOptions(max_points=args.max_points),
-        switch=args.switch,
-        levels=args.levels,
-        param2=args.param2,
-        values2=args.values2,
-        sweep=args.sweep if out else 0,
-    )
+    bar = ProgressBar(f"continue {args.param}", percent=True)
+    try:
+        st = study(
+            model,
+            args.param,
+            args.values,
+            params,
+            method=method,
+            multiple=args.multiple,
+            options=ContinuationOptions(max_points=args.max_points),
+            switch=args.switch,
+            levels=args.levels,
+            param2=args.param2,
+            values2=args.values2,
+            sweep=args.sweep if out else 0,
+            progress=bar if bar.enabled else None,
+        )
+    finally:
+        bar.close()
     if out:
         _write(out, model, st)
     out.emit(_payload(model, st), text.continuation(model, st))

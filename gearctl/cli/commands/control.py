@@ -8,19 +8,25 @@ from gearctl.cli.output import Output
 def run(args):
     """Design, run and verify the controller; print the open- and closed-loop multipliers."""
     from gearctl.feedback import stabilise
+    from gearctl.progress import ProgressBar
 
     model, params = load(args)
-    res = stabilise(
-        model,
-        params,
-        args.method,
-        multiple=args.multiple,
-        gain=args.gain,
-        holds=args.holds,
-        actuation=args.actuation,
-        phase=args.phase,
-        periods=args.periods,
-    )
+    bar = ProgressBar(f"control {args.method}")
+    try:
+        res = stabilise(
+            model,
+            params,
+            args.method,
+            multiple=args.multiple,
+            gain=args.gain,
+            holds=args.holds,
+            actuation=args.actuation,
+            phase=args.phase,
+            periods=args.periods,
+            progress=bar,
+        )
+    finally:
+        bar.close()
     out = Output(args)
     if out:
         from gearctl import plots

@@ -22,19 +22,25 @@ _KEYS = (
 def run(args):
     """Compute the chart over ``--param`` x ``--param2`` and print its unstable points and borders."""
     from gearctl.linear import stability_chart
+    from gearctl.progress import ProgressBar
 
     model, params = load(args)
-    chart = stability_chart(
-        model,
-        args.param,
-        args.values,
-        args.param2,
-        args.values2,
-        params,
-        method=args.method,
-        harmonics=args.harmonics,
-        steps=args.steps,
-    )
+    bar = ProgressBar(f"stability {args.param}")
+    try:
+        chart = stability_chart(
+            model,
+            args.param,
+            args.values,
+            args.param2,
+            args.values2,
+            params,
+            method=args.method,
+            harmonics=args.harmonics,
+            steps=args.steps,
+            progress=bar,
+        )
+    finally:
+        bar.close()
     out = Output(args)
     if out:
         from gearctl import plots
