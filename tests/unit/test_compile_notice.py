@@ -1,5 +1,5 @@
 """Progress on stderr (issue 15, "no silent waits"): the compile notice, the bar's rule and its
-stages. The commands' bars are tested in tests/cli/test_progress.py."""
+stages. The commands' bars are tested in tests/cli/test_progress_bars.py."""
 
 import io
 import os
@@ -90,3 +90,25 @@ def test_percent_bar_and_stages(monkeypatch):
     progress.part(lambda d, n: calls.append((d, n)), 0, 1, 2)(3, 3)
     assert calls == [(1000, 2000)]
     assert progress.part(None, 0, 1, 1) is None
+
+
+def test_simulate_in_chunks_is_the_same_run(wang, monkeypatch):
+    from gearctl import simulation
+
+    whole = simulation.simulate(wang, {"Omega": 1.4}, transient=30, periods=20, steps_per_period=64)
+    monkeypatch.setattr(simulation, "CHUNK_STEPS", 7 * 64)  # chunks of 7 periods, the last short
+    calls = []
+    parts = simulation.simulate(
+        wang,
+        {"Omega": 1.4},
+        transient=30,
+        periods=20,
+        steps_per_period=64,
+        progress=lambda d, n: calls.append((d, n)),
+    )
+    assert calls == [(0, 50), (7, 50), (14, 50), (21, 50), (28, 50), (30, 50)] + [
+        (37, 50),
+        (44, 50),
+        (50, 50),
+    ]
+    assert (parts.x == whole.x).all() and parts.rms == whole.rms and (parts.y == whole.y).all()
