@@ -297,6 +297,7 @@ def mesh_stiffness(
     torque: float | None = None,
     nodes: int = 48,
     samples: int = 801,
+    progress: Any = None,
 ) -> MeshStiffness:
     """Mesh stiffness of ``pair`` by ISO 6336-1 method B or the potential-energy method.
 
@@ -320,6 +321,9 @@ def mesh_stiffness(
         Gauss-Legendre nodes of the PEM profile integrals (per tooth segment).
     samples : int
         Points of the waveform ``tau``, ``k`` over two mesh cycles.
+    progress : callable, optional
+        ``progress(done, total)`` over blocks of ``tau`` of a helical pair's slice average
+        (the PEM's long part: 51 s for a 30/40-tooth pair at 20 degrees).
 
     Returns
     -------
@@ -357,7 +361,15 @@ def mesh_stiffness(
     tau = np.linspace(0, 2, samples)
     if eb > 0:  # slice average over the stagger (midpoint rule over 256 slices)
         u = (np.arange(256) + 0.5) / 256 * eb
-        k = slice_wave((tau[:, None] - u[None, :]).ravel()).reshape(tau.size, u.size).mean(axis=1)
+        if progress is None:
+            k = slice_wave((tau[:, None] - u[None, :]).ravel()).reshape(tau.size, u.size)
+        else:  # in blocks of rows, reported between them
+            rows = np.array_split(np.arange(tau.size), 20)
+            k = np.empty((tau.size, u.size))
+            for j, r in enumerate(rows):
+                k[r] = slice_wave((tau[r, None] - u[None, :]).ravel()).reshape(r.size, u.size)
+                progress(j + 1, len(rows))
+        k = k.mean(axis=1)
     else:
         k = slice_wave(tau)
     pair_tau = np.linspace(0, eps, 201)

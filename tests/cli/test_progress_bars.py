@@ -89,3 +89,17 @@ def test_a_short_scipy_run_is_not_warned_about(capsys, monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert _run(capsys, argv)[1] == ""
+
+
+def test_a_slow_steady_state_is_announced(capsys, monkeypatch):
+    from gearctl.cli.commands.steady import _announce
+
+    monkeypatch.setenv("GEARCTL_PROGRESS", "1")
+    _announce(20, 2)  # the default: 0.01 s, nothing to say
+    assert capsys.readouterr().err == ""
+    _announce(1000, 2)  # 348 s measured
+    err = capsys.readouterr().err
+    assert err.startswith("gearctl: steady state with 1000 harmonics") and "about 6 min" in err
+    monkeypatch.delenv("GEARCTL_PROGRESS")
+    _announce(1000, 2)
+    assert capsys.readouterr().err == ""

@@ -112,3 +112,18 @@ def test_simulate_in_chunks_is_the_same_run(wang, monkeypatch):
         (50, 50),
     ]
     assert (parts.x == whole.x).all() and parts.rms == whole.rms and (parts.y == whole.y).all()
+
+
+def test_helical_pem_in_blocks_is_the_same_waveform():
+    import numpy as np
+
+    from gearctl.gears.geometry import GearPair
+    from gearctl.gears.stiffness import mesh_stiffness
+
+    pair = GearPair(z1=30, z2=40, module=3, face_width=20, helix_angle=20)
+    whole = mesh_stiffness(pair, "pem", samples=41)
+    calls = []
+    blocks = mesh_stiffness(pair, "pem", samples=41, progress=lambda d, n: calls.append((d, n)))
+    assert calls == [(j, 20) for j in range(1, 21)]
+    np.testing.assert_allclose(blocks.k, whole.k, rtol=1e-14, atol=0)
+    assert blocks.k_mean == whole.k_mean

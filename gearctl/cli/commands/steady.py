@@ -23,6 +23,7 @@ def run(args):
     from gearctl.linear import steady_state
 
     model, params = load(args)
+    _announce(args.harmonics, len(model.states))
     ss = steady_state(model, params, harmonics=args.harmonics)
     out = Output(args)
     if out:
@@ -32,3 +33,19 @@ def run(args):
         out.figure(plots.steady_state_plot(ss), "steady_state.png")
     data = ss.to_dict()
     out.emit({k: data[k] for k in _KEYS}, text.steady(model, ss, data["harmonics"]))
+
+
+def _announce(harmonics, states):
+    """A notice before a slow steady state: one dense solve and one SVD (its condition number)
+    of ``(2N + 1) n`` unknowns, about 3 s at N = 200, n = 2 on a 2-core machine, growing as
+    the cube (348 s measured at N = 1000)."""
+    from gearctl.progress import notice
+
+    size = (2 * harmonics + 1) * states
+    seconds = 3.0 * (size / 802) ** 3
+    if seconds > 3:
+        when = f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
+        notice(
+            f"steady state with {harmonics} harmonics: one dense system of {size} unknowns "
+            f"and its condition number, about {when} (no bar: one LAPACK call)"
+        )

@@ -8,6 +8,7 @@ def run(args):
     """Compute the mesh stiffness (ISO 6336-1 method B or PEM) and print its key numbers."""
     from gearctl.gears.geometry import GearPair
     from gearctl.gears.stiffness import mesh_stiffness
+    from gearctl.progress import ProgressBar
 
     pair = GearPair(
         z1=args.z1,
@@ -19,15 +20,20 @@ def run(args):
         x1=args.x1,
         x2=args.x2,
     )
-    res = mesh_stiffness(
-        pair,
-        args.method,
-        E=args.E,
-        nu=args.nu,
-        harmonics=args.harmonics,
-        torque=args.torque,
-        bore_diameter=args.bore,
-    )
+    bar = ProgressBar(f"stiffness {args.method}")
+    try:
+        res = mesh_stiffness(
+            pair,
+            args.method,
+            E=args.E,
+            nu=args.nu,
+            harmonics=args.harmonics,
+            torque=args.torque,
+            bore_diameter=args.bore,
+            progress=bar if bar.enabled and args.method == "pem" else None,
+        )
+    finally:
+        bar.close()
     payload = res.to_dict()
     out = Output(args)
     if out:
