@@ -51,7 +51,7 @@ _FLAGS = ["-shared", "-fPIC"]
 _LARGE = 200_000  # characters of C: above, -O1
 _TIMEOUT = 300.0  # seconds a compilation may take (GEARCTL_COMPILE_TIMEOUT)
 _RATE_O2 = (0.2, 0.4)  # seconds per kB of C at -O2 (expected_seconds)
-_RATE_O1 = (0.02, 0.05)  # and at -O1, above _LARGE
+_RATE_O1 = (0.015, 0.05)  # and at -O1, above _LARGE
 _warned = set()
 _private = {}  # refused cache folder -> the private temporary folder used instead
 _verified = {}  # library path -> (device, inode, size, mtime) of the file whose hash matched
@@ -307,9 +307,9 @@ def expected_seconds(characters: int) -> tuple[float, float]:
     """The range of seconds a compilation of ``characters`` of C is expected to take.
 
     Measured with gcc on a 2-core machine: the engines of wang2017 (86 kB of C), wang2017-gears
-    (97 kB) and zajicek2017 (158 kB) compile at ``-O2`` in 18, 38 and 46 s (0.2 to 0.4 s per
-    kB, the spread from the machine's load); above 200 kB, at ``-O1``, about 0.02 to 0.05 s
-    per kB (the module notes).
+    (97 kB), samani2021-case1 (101 kB) and zajicek2017 (158 kB) compile at ``-O2`` in 18, 38, 37
+    and 46 s (0.2 to 0.4 s per kB, the spread from the machine's load); above 200 kB, at
+    ``-O1``, about 0.015 to 0.05 s per kB (the module notes).
 
     Parameters
     ----------

@@ -59,7 +59,8 @@ def test_expected_seconds_follow_the_measured_rates():
     assert low <= 18 <= high and high < 60
     low, high = codegen.expected_seconds(158_000)  # zajicek2017's: 46 s measured
     assert low <= 46 <= high
-    assert codegen.expected_seconds(640_000)[1] < 60  # -O1 above 200 kB: 10 s measured
+    low, high = codegen.expected_seconds(640_000)  # -O1 above 200 kB: 10 s measured
+    assert low <= 10 <= high < 60
 
 
 def test_notice_ends_an_open_bar_line(monkeypatch):

@@ -41,6 +41,8 @@ def _announce(harmonics, states):
     the cube (348 s measured at N = 1000)."""
     from gearctl.progress import notice
 
+    if harmonics is None:  # the default: from the coefficients' bandwidth, at least 20
+        return
     size = (2 * harmonics + 1) * states
     seconds = 3.0 * (size / 802) ** 3
     if seconds > 3:
