@@ -336,7 +336,8 @@ def rk4_trajectory(
         Samples per kept period.
     progress : callable, optional
         ``progress(done, total)`` in periods, called between chunks of the run (see
-        :data:`CHUNK_STEPS`); without it the run is one call per phase.
+        :data:`CHUNK_STEPS`). The run is split whether or not it is given, so a long run
+        answers Ctrl-C within one chunk and its numbers do not depend on the bar.
 
     Returns
     -------
@@ -358,7 +359,7 @@ def rk4_trajectory(
         )
     eng = engine(model)
     total = transient + periods
-    chunk = total if progress is None else max(1, CHUNK_STEPS // steps)  # periods per call
+    chunk = max(1, CHUNK_STEPS // steps)  # periods per call: Ctrl-C and progress between calls
     x = x0
     if progress is not None:
         progress(0, total)
@@ -392,8 +393,8 @@ def rk4_trajectory(
 
 
 CHUNK_STEPS = 1_000_000
-"""RK4 steps per engine call when :func:`rk4_trajectory` reports progress (0.1 to 0.2 s for
-``wang2017``): the progress is reported between calls, never inside the engine's loop."""
+"""RK4 steps per engine call of :func:`rk4_trajectory` (0.1 to 0.2 s for ``wang2017``):
+progress is reported and Ctrl-C is answered between calls, never inside the engine's loop."""
 
 
 CVODES_MIN_STEP = 1e-16

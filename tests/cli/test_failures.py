@@ -101,7 +101,7 @@ def test_sigint_during_compiled_run_is_one_line():
     time.sleep(4)
     proc.send_signal(signal.SIGINT)
     try:
-        _, err = proc.communicate(timeout=40)
+        _, err = proc.communicate(timeout=40)  # a chunk of the run, not the whole run
     except subprocess.TimeoutExpired:
         proc.kill()
         raise
