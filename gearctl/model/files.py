@@ -233,16 +233,18 @@ def model_from_dict(data: dict, where: str = "model", source: str | None = None)
     period, output = need(data, "period", str, where), need(data, "output", str, where)
 
     def scope(s):
-        if (
-            "file_scope" not in s.__dict__
-        ):  # once per Symbols: definitions parsed (and dead zones recorded) once
+        # The definitions are parsed once per Symbols and pass: the mode-frozen pass
+        # (Model.symbolic) parses them again, so a dead zone or a jump in time inside a
+        # definition is frozen and recorded like one in the equations.
+        key = "file_scope_frozen" if s.frozen else "file_scope"
+        if key not in s.__dict__:
             funcs = dict(FUNCTIONS, backlash=s.backlash, deadzone=s.deadzone, ddt=s.ddt)
             funcs.update({name: s.block(name, FUNCTIONS[name]) for name in BLOCKS})
             env = dict(s.scope)
-            for key, text in definitions.items():
-                env[key] = s.define(key, parse(text, env, funcs, f"{where}: definitions.{key}"))
-            s.file_scope = (env, funcs)
-        return s.file_scope
+            for key_, text in definitions.items():
+                env[key_] = s.define(key_, parse(text, env, funcs, f"{where}: definitions.{key_}"))
+            s.__dict__[key] = (env, funcs)
+        return s.__dict__[key]
 
     def rhs(s):
         env, funcs = scope(s)

@@ -182,3 +182,27 @@ def test_schema_checks_name_the_table_and_the_field():
     assert q.default == 1.0 and q.min == 0.0 and q.strict_min and q.max == float("inf")
     with pytest.raises(InputError, match=r"^w: field 'default' must be a number, got 'x'"):
         schema.number({"default": "x"}, "default", "w", None)
+
+
+def test_dead_zone_and_jump_inside_definitions_match_the_equations(tmp_path):
+    # A rectangular (jumping) stiffness and the dead zone written as [definitions] were refused
+    # ("different dead zones on a second evaluation"): the mode-frozen pass reused the first
+    # pass's parsed definitions, so it recorded no jumps and left the dead zone unfrozen.
+    import tomllib
+
+    from gearctl.model.files import models_dir
+    from gearctl.simulation import simulate
+
+    data = tomllib.loads((models_dir() / "template.toml").read_text(encoding="utf-8"))
+    inline = model_from_dict(data)
+    data["definitions"]["k"] = "rectangular_mesh(Omega*t, contact_ratio, ratio)"
+    data["definitions"]["f"] = "backlash(x - e, b)"
+    data["equations"]["v"] = "F + u - 2*zeta*(v - ddt(e)) - k*f"
+    named = model_from_dict(data)
+    a, b = inline.symbolic, named.symbolic
+    assert len(b.jumps) == len(a.jumps) > 0 and len(b.switches) == len(a.switches) == 2
+    # the frozen field selects the side by sigma, not by the sign of x - e
+    assert ca.depends_on(b.frozen_rhs_expr, ca.vertcat(*b.sides))
+    ra = simulate(inline, {"Omega": 1.3}, transient=20, periods=10)
+    rb = simulate(named, {"Omega": 1.3}, transient=20, periods=10)
+    np.testing.assert_array_equal(ra.poincare, rb.poincare)
