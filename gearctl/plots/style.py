@@ -247,16 +247,7 @@ def place_labels(
                 va = {1: "bottom", -1: "top", 0: "center"}[dy]
                 if ann is not None:
                     ann.remove()
-                ann = ax.annotate(
-                    text,
-                    anchor,
-                    textcoords="offset points",
-                    xytext=off,
-                    ha=ha,
-                    va=va,
-                    fontsize=fontsize,
-                    annotation_clip=False,
-                )
+                ann = _label(ax, text, anchor, off, ha, va, fontsize)
                 ann.update_positions(renderer)
                 b = ann.get_window_extent(renderer)
                 box = (b.x0, b.y0, b.x1, b.y1)
@@ -277,21 +268,26 @@ def place_labels(
         ann.remove()
         off, ha, va, box = best
         far = max(abs(off[0]), abs(off[1])) > _RINGS[0]
-        ann = ax.annotate(
-            text,
-            anchor,
-            textcoords="offset points",
-            xytext=off,
-            ha=ha,
-            va=va,
-            fontsize=fontsize,
-            arrowprops={"arrowstyle": "-", "lw": 0.4, "color": "0.45", "shrinkA": 1, "shrinkB": 3}
-            if far
-            else None,
-        )
+        ann = _label(ax, text, anchor, off, ha, va, fontsize, leader=far)
         obstacles.append(box)
         out.append(ann)
     return out
+
+
+def _label(ax, text, anchor, off, ha, va, fontsize, leader=False):
+    """``text`` at ``off`` points from ``anchor``, with a thin leader line when ``leader``."""
+    line = {"arrowstyle": "-", "lw": 0.4, "color": "0.45", "shrinkA": 1, "shrinkB": 3}
+    return ax.annotate(
+        text,
+        anchor,
+        textcoords="offset points",
+        xytext=off,
+        ha=ha,
+        va=va,
+        fontsize=fontsize,
+        annotation_clip=False,
+        arrowprops=line if leader else None,
+    )
 
 
 def _intersect(a: tuple, b: tuple) -> bool:
