@@ -41,7 +41,9 @@ IGNORED = {".git", ".venv", "__pycache__", ".pytest_cache", ".ruff_cache", "buil
 
 _FENCE = re.compile(r"^```(\w*)\s*$")
 _QUICK = re.compile(r"^<!--\s*quick:(.*)-->\s*$")
-_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+# A number; its decimal point only when a digit follows (so "…299.so" keeps its ".so"), and an
+# exponent only when digits follow it.
+_NUMBER = re.compile(r"[-+]?(?:\d+(?:\.\d+)?|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 def blocks(text):
@@ -169,6 +171,8 @@ def test_quick_substitutions_change_only_numbers():
 
 
 def test_expected_output_matching():
+    # a file name whose hash ends in a digit keeps its suffix (it depended on the hash)
+    expect("gearctl_….so\ngearctl_….so.sha256", "gearctl_9eb9e299.so\ngearctl_9eb9e299.so.sha256\n")
     printed = (
         "wang2017: T = 5.23599, 300 + 100 periods (rk4, 0.068 s)\n  RMS of the DTE: 0.935629\n"
     )
