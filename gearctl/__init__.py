@@ -26,6 +26,7 @@ _LAZY = {
     "PeriodicOrbit": "gearctl.orbits",
     "Shooting": "gearctl.orbits",
     "Collocation": "gearctl.orbits",
+    "HarmonicBalance": "gearctl.orbits",
     "NewtonOptions": "gearctl.orbits.newton",
     "Floquet": "gearctl.orbits.floquet",
     "sweep": "gearctl.sweeps",

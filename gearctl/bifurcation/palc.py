@@ -76,8 +76,8 @@ def continuation(
         the parameter leaves the interval between them.
     params : dict, optional
         Values of the other parameters, overriding the model's defaults (checked).
-    method : Shooting, Collocation or str, optional
-        Default ``Shooting()`` (exact at the backlash).
+    method : Shooting, Collocation, HarmonicBalance or str, optional
+        Default ``Shooting()`` (exact at the backlash); ``"harmonic"``: ``HarmonicBalance()``.
     multiple : int
         Period ``multiple`` x T.
     start : None, PeriodicOrbit, Branch or SpecialPoint
@@ -185,17 +185,19 @@ def _start(model, method, param, interval, params, multiple, start, u, opts):
 
 def _method(method):
     """``method`` as a discretisation object (``None`` and ``"shooting"``: ``Shooting()``)."""
-    from gearctl.orbits import Collocation, Shooting
+    from gearctl.orbits import Collocation, HarmonicBalance, Shooting
 
     if method is None or method == "shooting":
         return Shooting()
     if method == "collocation":
         return Collocation()
-    if isinstance(method, (Shooting, Collocation)):
+    if method == "harmonic":
+        return HarmonicBalance()
+    if isinstance(method, (Shooting, Collocation, HarmonicBalance)):
         return method
     raise InputError(
-        "method: expected 'shooting', 'collocation', Shooting(...) or Collocation(...), "
-        f"got {method!r}"
+        "method: expected 'shooting', 'collocation', 'harmonic', Shooting(...), "
+        f"Collocation(...) or HarmonicBalance(...), got {method!r}"
     )
 
 

@@ -1,4 +1,4 @@
-r"""Periodic orbits of the forced gear models, by shooting or collocation, with exact monodromy matrices.
+r"""Periodic orbits of the forced gear models, by shooting, collocation or harmonic balance, with exact monodromy matrices.
 
 Find :math:`x(t)` with :math:`\dot x = f(t, x, p, u)` and :math:`x(nT) = x(0)` (:math:`T` the
 excitation period, :math:`n` the ``multiple``), its monodromy
@@ -17,6 +17,10 @@ excitation period, :math:`n` the ``multiple``), its monodromy
     :class:`Collocation` and :class:`CollocationProblem`: orthogonal collocation, mesh adaptation.
 ``collocation_equations.py``
     The collocation coefficients and the CasADi Functions of the collocation equations.
+``harmonic.py``
+    :class:`HarmonicBalance` and :class:`HarmonicBalanceProblem`: multi-harmonic balance by AFT.
+``harmonic_hill.py``
+    Hill's method: the Floquet exponents of a harmonic-balance orbit.
 ``switchings.py``
     The contact/separation instants the collocation mesh is split at.
 ``guesses.py``
@@ -31,6 +35,8 @@ from gearctl.orbits.collocation import Collocation, CollocationProblem
 from gearctl.orbits.collocation_equations import collocation_coefficients
 from gearctl.orbits.find import METHODS, REFITS, find_orbit
 from gearctl.orbits.floquet import Floquet
+from gearctl.orbits.harmonic import HarmonicBalance, HarmonicBalanceProblem
+from gearctl.orbits.harmonic_hill import HillResult
 from gearctl.orbits.orbit import PeriodicOrbit
 from gearctl.orbits.protocol import Discretisation, Trajectory
 from gearctl.orbits.shooting import Shooting, ShootingProblem
@@ -42,6 +48,9 @@ __all__ = [
     "CollocationProblem",
     "Discretisation",
     "Floquet",
+    "HarmonicBalance",
+    "HarmonicBalanceProblem",
+    "HillResult",
     "PeriodicOrbit",
     "Shooting",
     "ShootingProblem",

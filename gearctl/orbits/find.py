@@ -37,12 +37,13 @@ from gearctl.errors import InputError, NumericalError
 from gearctl.orbits.collocation import Collocation
 from gearctl.orbits.floquet import floquet
 from gearctl.orbits.guesses import guesses
+from gearctl.orbits.harmonic import HarmonicBalance
 from gearctl.orbits.newton import AtParameters, NewtonOptions, NewtonResult, newton
 from gearctl.orbits.orbit import PeriodicOrbit
 from gearctl.orbits.protocol import Trajectory, along_times
 from gearctl.orbits.shooting import Shooting
 
-METHODS = ("shooting", "collocation")
+METHODS = ("shooting", "collocation", "harmonic")
 """The names ``find_orbit(method=...)`` accepts for the default settings of each method."""
 
 REFITS = 6
@@ -55,17 +56,18 @@ _BRIDGE_STEPS = 8
 """RK4 steps from the orbit's last stored time before :math:`mT` to :math:`mT` (collocation)."""
 
 
-def resolve_method(method: Any) -> Shooting | Collocation:
+def resolve_method(method: Any) -> Shooting | Collocation | HarmonicBalance:
     """The method object for the ``method`` argument of :func:`find_orbit`.
 
     Parameters
     ----------
-    method : None, str, Shooting or Collocation
-        ``None`` or ``"shooting"``: ``Shooting()``; ``"collocation"``: ``Collocation()``.
+    method : None, str, Shooting, Collocation or HarmonicBalance
+        ``None`` or ``"shooting"``: ``Shooting()``; ``"collocation"``: ``Collocation()``;
+        ``"harmonic"``: ``HarmonicBalance()``.
 
     Returns
     -------
-    Shooting or Collocation
+    Shooting, Collocation or HarmonicBalance
         The method.
 
     Raises
@@ -77,10 +79,12 @@ def resolve_method(method: Any) -> Shooting | Collocation:
         return Shooting()
     if method == "collocation":
         return Collocation()
-    if not isinstance(method, Shooting | Collocation):
+    if method == "harmonic":
+        return HarmonicBalance()
+    if not isinstance(method, Shooting | Collocation | HarmonicBalance):
         raise InputError(
-            f"method: expected 'shooting', 'collocation', Shooting(...) or Collocation(...), "
-            f"got {method!r}"
+            "method: expected 'shooting', 'collocation', 'harmonic', Shooting(...), "
+            f"Collocation(...) or HarmonicBalance(...), got {method!r}"
         )
     return method
 
@@ -135,8 +139,9 @@ def find_orbit(
         The model.
     params : dict, optional
         Parameter values overriding the model's defaults (checked).
-    method : Shooting or Collocation, optional
-        Default ``Shooting()``; ``"shooting"``/``"collocation"`` select the defaults.
+    method : Shooting, Collocation or HarmonicBalance, optional
+        Default ``Shooting()``; ``"shooting"``/``"collocation"``/``"harmonic"`` select the
+        defaults.
     multiple : int
         :math:`n` in the period :math:`nT` (subharmonic orbits).
     guess : None, state sequence, PeriodicOrbit or Trajectory
