@@ -42,12 +42,15 @@ nonlinear force beyond :math:`H` alias onto those kept: a polynomial of degree :
 :math:`N \ge (d + 1)H + 1` to avoid it altogether (Krack & Gross 2019, sec. 3.3). The dead
 zone is not a polynomial: its kink makes the force's harmonics decay only like :math:`k^{-2}`,
 so the trapezoidal Fourier projection of the sampled force carries an aliasing error of order
-:math:`N^{-2}` at every harmonic, while the truncation error of the orbit decays like
-:math:`H^{-3}` (the orbit is :math:`C^2`, its third derivative jumps at each contact). An
-oversampling fixed in :math:`H` is therefore what keeps the aliasing below the truncation
-over the practical range: with the default 8 (:math:`N \approx 16H`), the aliasing error
-:math:`\sim(16H)^{-2}` stays below the truncation error :math:`\sim H^{-3}` up to
-:math:`H \approx 250`; the convergence test of ``tests/verification/test_harmonic.py``
+:math:`N^{-2}` at every harmonic, while the truncation error decays like :math:`H^{-2}` in
+the velocity and :math:`H^{-3}` in the displacement (the orbit is :math:`C^2`, its third
+derivative jumps at each contact, so the coefficients of :math:`x` decay like :math:`k^{-4}`,
+those of :math:`\dot x` like :math:`k^{-3}`). An oversampling fixed in :math:`H` keeps the
+aliasing, :math:`\sim(\text{oversampling}\cdot 2H)^{-2}`, below the larger (velocity)
+truncation error at every :math:`H`; measured on ``wang2017`` against shooting, the default
+8 leaves the velocity error on its :math:`H^{-2}` line and the displacement error on
+:math:`H^{-3}` up to :math:`H \approx 20`, where its aliasing floor starts (16 keeps it to
+:math:`H = 80`). The convergence test of ``tests/verification/test_harmonic.py``
 measures the algebraic order against shooting on the exact dead zone.
 
 **Unknowns.** ``w`` holds the coefficients harmonic by harmonic, each for every state,
@@ -58,10 +61,19 @@ for shooting and collocation: a continuation step means the same for every metho
 residual is scaled alike. :meth:`HarmonicBalanceProblem.coefficients` gives the plain
 :math:`a_0, a_k, b_k`.
 
-**Stability** is Hill's method (:mod:`gearctl.orbits.harmonic_hill`); the monodromy that
-``sensitivities`` returns is Hill's, so continuation detects folds, period doublings and
-Neimark--Sacker points on Hill's multipliers, cross-checked against the engine's monodromy of
-the reconstructed orbit (:meth:`HarmonicBalanceProblem.monodromy_multipliers`).
+**Stability** by Hill's method (:mod:`gearctl.orbits.harmonic_hill`) and by the engine's
+monodromy of the reconstructed orbit (:meth:`HarmonicBalanceProblem.monodromy_multipliers`),
+with their disagreement (:meth:`HarmonicBalanceProblem.multiplier_disagreement`). The
+monodromy ``sensitivities`` returns, on which continuation detects period doublings and
+Neimark--Sacker points, is the engine's by default and Hill's with
+``HarmonicBalance(monodromy="hill")`` (see there why; folds are detected on the tangent
+either way).
+
+**The kink on the grid.** The sampled dead zone makes the discrete residual only piecewise
+smooth in ``w``: its Jacobian jumps whenever a grid point crosses a contact, so the discrete
+branch has tiny corners (of relative size about :math:`1/N`). Continuation steps over them;
+at coarse grids (``wang2017`` at H = 10) a corner near a fold can stop the step control, and
+a larger H or oversampling resolves it.
 
 **Adaptive** ``H`` (``adaptive=tol``): :meth:`HarmonicBalanceProblem.check` objects when the
 time-domain residual :meth:`HarmonicBalanceProblem.time_residual` exceeds ``tol``, and
@@ -155,9 +167,15 @@ class HarmonicBalance:
         The monodromy ``sensitivities`` returns, so the multipliers of the orbit and of every
         branch point and the detection of PD/NS points: Hill's
         (:class:`~gearctl.orbits.harmonic_hill.HillResult`), or the engine's along the
-        reconstructed orbit (:meth:`HarmonicBalanceProblem.engine_sensitivities`). On the
-        exact dead zone Hill's converge slowly (the Jacobian jumps at the contacts; about
-        1e-2 at H = 20, 1e-3 at H = 160 on ``wang2017``), the engine's like the orbit.
+        reconstructed orbit (:meth:`HarmonicBalanceProblem.engine_sensitivities`, the
+        default). On the exact dead zone Hill's converge slowly, because the Jacobian jumps at
+        the contacts and the grid places each jump only to within a grid step (about 1e-2 at
+        H = 20, 1e-3 at H = 160 on ``wang2017``, against 2e-6 and 2e-8 for the engine's), and
+        they jump wherever a grid point crosses a contact, which stalls the continuation's
+        step control near folds (``wang2017``, H = 20); for smooth models both agree to
+        round-off at moderate H. Both are always available
+        (:meth:`HarmonicBalanceProblem.hill_multipliers`,
+        :meth:`HarmonicBalanceProblem.monodromy_multipliers`).
     """
 
     harmonics: int = 20
@@ -166,7 +184,7 @@ class HarmonicBalance:
     max_harmonics: int = 400
     hill: str = "symmetry"
     steps_per_period: int = 256
-    monodromy: str = "hill"
+    monodromy: str = "engine"
     name: ClassVar[str] = "harmonic"
 
     def __post_init__(self):
@@ -345,6 +363,16 @@ class HarmonicBalanceProblem(Discretisation):
         self._f, self._fA, self._all = (buffered(F) for F in _grid_functions(model, self.N))
         self._dT = buffered(_period_gradient(model))
         self._last = {}
+        # the orbit's fine grid in phase (fixed: t = theta / omega moves with T(p))
+        self._DI = np.kron(self.D, np.eye(self.n))
+        self._E_orbit = synthesis(self.H, 2 * np.pi * np.arange(4 * self.N + 1) / (4 * self.N))
+
+    def period(self, p: np.ndarray) -> float:
+        key = np.asarray(p, float).tobytes()
+        hit = self._last.get("period")
+        if hit is None or hit[0] != key:
+            hit = self._last["period"] = key, self.multiple * self.model.excitation_period(p)
+        return hit[1]
 
     # -- coefficients ---------------------------------------------------------------
     def coefficients(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -473,7 +501,7 @@ class HarmonicBalanceProblem(Discretisation):
             for m in range(n):
                 J[:, i, :, m] = -(self.P @ (A[:, i, m, None] * self.E))
         J = J.reshape(n_c * n, n_c * n)
-        J += self.omega(p) * np.kron(self.D, np.eye(n))
+        J += self.omega(p) * self._DI
         return J
 
     def residual(self, w: np.ndarray, p: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -511,7 +539,7 @@ class HarmonicBalanceProblem(Discretisation):
             return s[:, None] * self._jacobian_plain(p, A) / s[None, :], None, None
         F, A, Fp, Fu, Ft = self._grid(2, w, p, u)
         J = s[:, None] * self._jacobian_plain(p, A) / s[None, :]
-        T = self.model.excitation_period(p)
+        T = self.period(p) / self.multiple
         dT = self._dT(p)[0].ravel()
         omega = self.omega(p)
         t = self.grid_times(p)
@@ -581,7 +609,7 @@ class HarmonicBalanceProblem(Discretisation):
 
     def orbit(self, w: np.ndarray, p: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         t = self.period(p) * np.arange(4 * self.N + 1) / (4 * self.N)
-        return t, self.evaluate(w, p, t)
+        return t, (self._E_orbit @ self._plain(w)).T
 
     def trace_integral(self, w: np.ndarray, p: np.ndarray, u: np.ndarray) -> float:
         # trapezoidal on the periodic AFT grid (the grid Hill's matrix is built on)
@@ -782,8 +810,8 @@ class HarmonicBalanceProblem(Discretisation):
     def sensitivities(
         self, w: np.ndarray, p: np.ndarray, u: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        # M: Hill's, V diag(mu) V^-1 from the selected modes at t = 0 (so the branch's
-        # multipliers and its detection are Hill's), or with monodromy="engine" the engine's;
+        # M: the engine's along the reconstructed orbit (default), or with monodromy="hill"
+        # Hill's V diag(mu) V^-1 from the selected modes at t = 0;
         # dx(nT)/dp and dx(nT)/du: the engine's along the reconstructed orbit (Hill gives no
         # parameter sensitivities of the map).
         M, Mp, Mu = self.engine_sensitivities(w, p, u)

@@ -344,9 +344,10 @@ class BorderedSystem:
         Returns
         -------
         Factors
-            Dense below 64 unknowns, sparse above.
+            Dense below 64 unknowns or when ``Jw`` is dense (harmonic balance, shooting), sparse
+            otherwise (collocation).
         """
-        if c.size < 64:
+        if c.size < 64 or not sp.issparse(Jw):
             return Factors(
                 np.vstack([np.column_stack([Jw.toarray() if sp.issparse(Jw) else Jw, Jl]), c])
             )

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from gearctl.errors import InputError
 from gearctl.model.files import model_from_dict
 from gearctl.orbits import HarmonicBalance, Shooting, find_orbit
 
@@ -54,7 +55,8 @@ def test_linear_oscillator_is_exact_with_one_harmonic(wang):
     from scipy.linalg import expm
 
     M = expm(np.array([[0, 1], [-1, -2 * z]]) * 2 * np.pi / W)
-    np.testing.assert_allclose(o.monodromy, M, atol=1e-12)
+    np.testing.assert_allclose(d.hill(o.unknowns, p, np.zeros(1)).monodromy, M, atol=1e-12)
+    np.testing.assert_allclose(o.monodromy, M, atol=1e-8)  # the engine's RK4, 256 steps
     assert d.time_residual(o.unknowns, p, np.zeros(1)) < 1e-13
 
 
@@ -67,7 +69,12 @@ def test_harmonic_stiffness_against_shooting(wang, H):
     o = find_orbit(wang, params, method=HarmonicBalance(harmonics=H))
     tol = {4: 3e-5, 10: 1e-10}[H]
     np.testing.assert_allclose(o.state0, ref.state0, atol=tol)
-    np.testing.assert_allclose(o.floquet.multipliers, ref.floquet.multipliers, atol=tol)
+    np.testing.assert_allclose(o.floquet.multipliers, ref.floquet.multipliers, atol=max(tol, 1e-8))
+    # smooth coefficients: Hill converges like the orbit
+    d, p, u = o.discretisation, wang.parameter_values(params), np.zeros(1)
+    np.testing.assert_allclose(
+        d.hill_multipliers(o.unknowns, p, u), ref.floquet.multipliers, atol=max(tol, 1e-9)
+    )
 
 
 def test_duffing_one_harmonic_is_the_classic_formula():
@@ -119,3 +126,122 @@ def test_duffing_fold_by_continuation_with_one_harmonic():
     ]
     assert len(expected) == 2
     np.testing.assert_allclose(folds, expected, atol=1e-6)
+
+
+def _central(f, x, h):
+    x = np.asarray(x, float)
+    cols = []
+    for i in range(x.size):
+        e = np.zeros(x.size)
+        e[i] = h * max(1.0, abs(x[i]))
+        cols.append((f(x + e) - f(x - e)) / (2 * e[i]))
+    return np.column_stack(cols)
+
+
+def test_aft_jacobians_against_central_differences(wang):
+    # on the exact dead zone, at an orbit with contact and separation (a point where no grid
+    # point sits within the difference step of a kink: the residual is smooth there)
+    params = {"Omega": 1.2}
+    o = find_orbit(wang, params, method=HarmonicBalance(harmonics=6, oversampling=4))
+    d, w = o.discretisation, o.unknowns + 1e-3 * np.sin(np.arange(o.unknowns.size))
+    p, u = wang.parameter_values(params), np.array([0.01])
+    Jw, Jp, Ju = d.jacobian(w, p, u)
+    np.testing.assert_allclose(Jw, _central(lambda v: d.residual(v, p, u), w, 1e-7), atol=2e-7)
+    np.testing.assert_allclose(Jp, _central(lambda q: d.residual(w, q, u), p, 1e-7), atol=2e-7)
+    np.testing.assert_allclose(Ju, _central(lambda v: d.residual(w, p, v), u, 1e-7), atol=2e-7)
+    r, dw = d.newton_step(w, p, u)
+    np.testing.assert_allclose(Jw @ dw, -r, atol=1e-12)
+    assert np.abs(Jp).max() > 0.1  # Omega moves the grid and omega: not a vacuous check
+
+
+@pytest.fixture(scope="module")
+def wang_reference(wang):
+    return {
+        W: find_orbit(wang, {"Omega": W}, method=Shooting(steps_per_period=4096))
+        for W in (1.2, 2.0)
+    }
+
+
+def test_wang2017_against_shooting_converges_at_the_measured_order(wang, wang_reference):
+    # the dead zone's kink: x is C^2 with a jumping third derivative, so its coefficients decay
+    # like k^-4 and the v coefficients like k^-3; measured (H = 5..40, oversampling 16, Omega
+    # 1.2 and 2.0; the max over the orbit against shooting with 4096 steps per period): the
+    # error of x falls like H^-2.8 and H^-2.6 (H^-3 asymptotically), that of v, the larger,
+    # like H^-2.0 and H^-1.9
+    Hs = np.array([5, 10, 20, 40])
+    for W, ref in wang_reference.items():
+        p, errs = wang.parameter_values({"Omega": W}), []
+        for H in Hs:
+            o = find_orbit(
+                wang,
+                {"Omega": W},
+                method=HarmonicBalance(harmonics=int(H), oversampling=16),
+                guess=ref,
+            )
+            X = o.discretisation.evaluate(o.unknowns, p, ref.t)
+            errs.append(np.abs(X - ref.x).max(axis=1))
+        errs = np.array(errs)
+        slope_x, slope_v = (np.polyfit(np.log(Hs), np.log(errs[:, i]), 1)[0] for i in (0, 1))
+        assert -3.4 < slope_x < -2.4, slope_x
+        assert -2.3 < slope_v < -1.7, slope_v
+        assert errs[-1].max() < 2e-5
+
+
+def test_hill_against_engine_monodromy(wang, wang_reference):
+    # the engine's monodromy of the reconstructed orbit converges like the orbit; Hill's more
+    # slowly on the dead zone (the jumps of the Jacobian on the grid), but it converges too
+    W, ref = 1.2, wang_reference[1.2]
+    p, u = wang.parameter_values({"Omega": W}), np.zeros(1)
+    hill, engine = [], []
+    for H in (10, 40, 80):
+        o = find_orbit(
+            wang, {"Omega": W}, method=HarmonicBalance(harmonics=H, oversampling=16), guess=ref
+        )
+        d = o.discretisation
+        hill.append(np.abs(d.hill_multipliers(o.unknowns, p, u) - ref.floquet.multipliers).max())
+        engine.append(
+            np.abs(d.monodromy_multipliers(o.unknowns, p, u) - ref.floquet.multipliers).max()
+        )
+        assert d.multiplier_disagreement(o.unknowns, p, u) == pytest.approx(
+            np.abs(
+                d.hill_multipliers(o.unknowns, p, u) - d.monodromy_multipliers(o.unknowns, p, u)
+            ).max(),
+            abs=1e-12,
+        )
+    assert hill[0] > hill[1] > hill[2] and hill[2] < 3e-3
+    assert engine[0] > engine[2] and engine[2] < 1e-6
+
+
+def test_adaptive_raises_the_harmonics_until_the_time_residual_is_met(wang):
+    o = find_orbit(wang, {"Omega": 1.2}, method=HarmonicBalance(harmonics=5, adaptive=5e-3))
+    d, p = o.discretisation, wang.parameter_values({"Omega": 1.2})
+    assert d.H > 5 and o.options["harmonics"] == d.H
+    assert d.time_residual(o.unknowns, p, np.zeros(1)) <= 5e-3
+    assert d.amplitudes(o.unknowns, p).shape == (d.H + 1,)
+
+
+def test_bad_settings_are_refused():
+    for bad in (
+        {"harmonics": 0},
+        {"oversampling": 1},
+        {"adaptive": -1.0},
+        {"hill": "x"},
+        {"monodromy": "x"},
+    ):
+        with pytest.raises(InputError):
+            HarmonicBalance(**bad)
+
+
+def test_wang2017_branch_special_points_match_shooting(wang):
+    # the period-1 branch, Omega 2.5 -> 0.5: shooting's PD, PD, LP, LP are (1.92195, 1.32461,
+    # 0.57677, 0.75000); at H = 20 HB's are within 5e-5 of them (measured: 1e-6, 1e-6, 5e-5,
+    # 1e-6), at H = 40 within 1e-6
+    from gearctl.bifurcation import continuation
+
+    ref = continuation(wang, "Omega", (2.5, 0.5), method=Shooting(steps_per_period=1024))
+    br = continuation(wang, "Omega", (2.5, 0.5), method=HarmonicBalance(harmonics=20))
+    assert br.success and br.method == "harmonic" and br.method_options["harmonics"] == 20
+    got = sorted((s.type, s.value) for s in br.special_points)
+    want = sorted((s.type, s.value) for s in ref.special_points)
+    assert [t for t, _ in got] == [t for t, _ in want] == ["LP", "LP", "PD", "PD"]
+    np.testing.assert_allclose([v for _, v in got], [v for _, v in want], atol=1e-4)
