@@ -95,7 +95,7 @@ import casadi as ca
 import numpy as np
 
 from gearctl._validate import whole
-from gearctl.engine.codegen import buffered
+from gearctl.engine.codegen import buffered, compiled
 from gearctl.errors import InputError
 from gearctl.orbits.protocol import Discretisation, Trajectory, along_times
 
@@ -240,21 +240,29 @@ class HarmonicBalance:
         return disc, disc.unknowns(disc.project(X.T))
 
 
-@lru_cache(maxsize=64)
-def _grid_functions(model, N):
-    """The model's field and its derivatives mapped over ``N`` grid columns, as buffered callables:
-    ``(rhs, rhs_and_jac_x, everything)`` with everything ``(f, f_x, f_p, f_u, f_t)``."""
+@lru_cache(maxsize=32)
+def _point_functions(model):
+    """The model's field with its derivatives at one point, compiled to C once per model
+    (:func:`gearctl.engine.codegen.compiled`; CasADi's virtual machine without a compiler):
+    ``hb_rhs -> f``, ``hb_rhs_jac -> (f, f_x)``, ``hb_all -> (f, f_x, f_p, f_u, f_t)``."""
     s = model.symbolic
     args, f = [s.t, s.state, s.param, s.input], s.rhs_expr
     fx = ca.jacobian(f, s.state)
-    F1 = ca.Function("hb_rhs", args, [f]).map(N)
-    F2 = ca.Function("hb_rhs_jac", args, [f, fx]).map(N)
-    F3 = ca.Function(
-        "hb_all",
-        args,
-        [f, fx, ca.jacobian(f, s.param), ca.jacobian(f, s.input), ca.jacobian(f, s.t)],
-    ).map(N)
-    return F1, F2, F3
+    return compiled(
+        ca.Function("hb_rhs", args, [f]),
+        ca.Function("hb_rhs_jac", args, [f, fx]),
+        ca.Function(
+            "hb_all",
+            args,
+            [f, fx, ca.jacobian(f, s.param), ca.jacobian(f, s.input), ca.jacobian(f, s.t)],
+        ),
+    )
+
+
+@lru_cache(maxsize=64)
+def _grid_functions(model, N):
+    """:func:`_point_functions` mapped over ``N`` grid columns."""
+    return tuple(F.map(N) for F in _point_functions(model))
 
 
 @lru_cache(maxsize=64)
@@ -495,12 +503,10 @@ class HarmonicBalanceProblem(Discretisation):
 
     def _jacobian_plain(self, p, A):
         r""":math:`\omega D\otimes I - (P\otimes I)\,\mathrm{blockdiag}(A_j)\,(E\otimes I)`, harmonic-major."""
-        n, n_c = self.n, self.n_c
-        J = np.empty((n_c, n, n_c, n))
-        for i in range(n):
-            for m in range(n):
-                J[:, i, :, m] = -(self.P @ (A[:, i, m, None] * self.E))
-        J = J.reshape(n_c * n, n_c * n)
+        n, n_c, N = self.n, self.n_c, self.N
+        # one product: J[c, i, d, m] = -sum_j P[c, j] A[j, i, m] E[j, d]
+        G = A[:, :, None, :] * self.E[:, None, :, None]  # (N, n, n_c, n)
+        J = -(self.P @ G.reshape(N, -1)).reshape(n_c * n, n_c * n)
         J += self.omega(p) * self._DI
         return J
 
@@ -546,10 +552,11 @@ class HarmonicBalanceProblem(Discretisation):
         # d/dp of omega D C - P f(t_j(p), x_j, p, u), t_j = (j/N) n T(p)
         DC = (self.D @ self._plain(w)).reshape(-1, 1)  # (n_c n, 1)
         Fp_total = Fp + Ft[:, :, None] * (t / T)[:, None, None] * dT[None, None, :]
-        Jp = -(omega / T) * DC * dT[None, :] - np.einsum("cj,jip->cip", self.P, Fp_total).reshape(
-            self.n_c * self.n, len(p)
+        rows = self.n_c * self.n
+        Jp = -(omega / T) * DC * dT[None, :] - (self.P @ Fp_total.reshape(self.N, -1)).reshape(
+            rows, len(p)
         )
-        Ju = -np.einsum("cj,jiq->ciq", self.P, Fu).reshape(self.n_c * self.n, Fu.shape[2])
+        Ju = -(self.P @ Fu.reshape(self.N, -1)).reshape(rows, Fu.shape[2])
         return J, s[:, None] * Jp, s[:, None] * Ju
 
     @single_threaded
