@@ -36,7 +36,8 @@ The Jacobians are exact, through the same matrices (no finite differences):
 gradient and :math:`\partial f/\partial t` come from CasADi), and
 :math:`\partial R/\partial u = -\mathcal F[\partial_u f(t_j)]`.
 
-**The grid.** :math:`N = \text{oversampling}\times(2H + 1)` points. :math:`2H + 1` points
+**The grid.** :math:`N = \text{oversampling}\times(2H + 1)` points per excitation period
+(:math:`n` times that over :math:`nT`). :math:`2H + 1` points
 reproduce the :math:`H` harmonics of a linear field exactly, but the harmonics of the
 nonlinear force beyond :math:`H` alias onto those kept: a polynomial of degree :math:`d` needs
 :math:`N \ge (d + 1)H + 1` to avoid it altogether (Krack & Gross 2019, sec. 3.3). The dead
@@ -147,15 +148,20 @@ class HarmonicBalance:
     Parameters
     ----------
     harmonics : int
-        :math:`H`, the highest harmonic kept (:math:`2H + 1` coefficients per state).
+        :math:`H`, the highest harmonic of the excitation frequency kept: a response of
+        period :math:`nT` has :math:`nH` harmonics of :math:`\omega = 2\pi/(nT)`
+        (:math:`2nH + 1` coefficients per state), so a period-doubled branch resolves the
+        excitation's harmonics as its parent does.
     oversampling : int
         AFT grid points per coefficient: :math:`N = \text{oversampling}\,(2H + 1)` (see the
         module's note on aliasing; at least 2).
     adaptive : float, optional
-        Raise :math:`H` (by :data:`GROWTH`) while the relative time-domain residual exceeds
-        this tolerance.
+        Raise :math:`H` (by :data:`GROWTH`) while the relative time-domain residual
+        (:meth:`HarmonicBalanceProblem.time_residual`) exceeds this tolerance. On the dead
+        zone that residual falls only like :math:`1/H`: 1e-2 takes ``wang2017``'s branch to
+        H = 80 (95 s for Omega 2.5 to 0.5 against 2 s at a fixed H = 14).
     max_harmonics : int
-        The largest :math:`H` the adaptive option may reach.
+        The largest :math:`H` (of the excitation frequency) the adaptive option may reach.
     hill : {"symmetry", "centre"}
         How the Floquet exponents are picked from Hill's eigenvalues
         (:func:`gearctl.orbits.harmonic_hill.select_exponents`): the eigenvector-symmetry
@@ -235,7 +241,7 @@ class HarmonicBalance:
         w0 : ndarray
             The guess's scaled Fourier coefficients (its samples on the AFT grid, projected).
         """
-        disc = HarmonicBalanceProblem(model, multiple, self, self.harmonics)
+        disc = HarmonicBalanceProblem(model, multiple, self, self.harmonics * multiple)
         X = guess.at(disc.grid_times(p))
         return disc, disc.unknowns(disc.project(X.T))
 
@@ -346,16 +352,22 @@ class HarmonicBalanceProblem(Discretisation):
     method : HarmonicBalance
         The settings.
     harmonics : int
-        :math:`H` of this discretisation (the adaptive option raises it on refits).
+        The harmonics of :math:`\omega = 2\pi/(nT)` in this discretisation's series,
+        :math:`nH` for ``HarmonicBalance(harmonics=H)`` (the adaptive option raises it on
+        refits, by multiples of :math:`n`).
     """
 
     def __init__(self, model: Any, multiple: int, method: HarmonicBalance, harmonics: int):
         self.model, self.multiple, self.method = model, int(multiple), method
         self.n, self.H = len(model.states), int(harmonics)
         self.n_c = 2 * self.H + 1
-        self.N = method.oversampling * self.n_c
+        # n x the grid of one excitation period (oversampling x (2H + 1) per period): a period-n
+        # discretisation of an orbit of period T is then exactly the period-1 one, so a branch
+        # switched at a PD point leaves where its parent's discretisation doubles
+        self.N = method.oversampling * (2 * self.H + self.multiple)
         self.options = {
-            "harmonics": self.H,
+            "harmonics": self.H // self.multiple,
+            "series_harmonics": self.H,
             "oversampling": method.oversampling,
             "grid_points": self.N,
             "adaptive": method.adaptive,
@@ -629,6 +641,9 @@ class HarmonicBalanceProblem(Discretisation):
 
         Measured on a grid :data:`FINE` times finer than the AFT grid (maxima over all states),
         so it sees the error between the AFT points, the one the Galerkin projection leaves.
+        On the dead zone it falls only like :math:`H^{-1}` (the truncated tail of the force's
+        :math:`k^{-2}` harmonics; ``wang2017`` at Omega = 1.2: 1.8e-2 at H = 10, 9.4e-3 at 20,
+        4.5e-3 at 40, 2.3e-3 at 80), much more slowly than the orbit's error.
 
         Parameters
         ----------
@@ -829,7 +844,7 @@ class HarmonicBalanceProblem(Discretisation):
     # -- adaptivity -------------------------------------------------------------------
     def check(self, w: np.ndarray, p: np.ndarray, u: np.ndarray) -> str | None:
         tol = self.method.adaptive
-        if tol is None or self.H >= self.method.max_harmonics:
+        if tol is None or self.H >= self.method.max_harmonics * self.multiple:
             return None
         e = self.time_residual(w, p, u)
         if e > tol:
@@ -840,7 +855,8 @@ class HarmonicBalanceProblem(Discretisation):
         self, w: np.ndarray, p: np.ndarray, u: np.ndarray
     ) -> tuple[HarmonicBalanceProblem, np.ndarray]:
         # H raised by GROWTH (at most max_harmonics), the coefficients padded with zeros
-        H = min(self.method.max_harmonics, max(self.H + 1, math.ceil(GROWTH * self.H)))
+        n = self.multiple
+        H = n * min(self.method.max_harmonics, max(self.H // n + 1, math.ceil(GROWTH * self.H / n)))
         disc = HarmonicBalanceProblem(self.model, self.multiple, self.method, H)
         C = np.zeros((disc.n_c, self.n))
         C[: self.n_c] = self._plain(w)
