@@ -245,3 +245,27 @@ def test_wang2017_branch_special_points_match_shooting(wang):
     want = sorted((s.type, s.value) for s in ref.special_points)
     assert [t for t, _ in got] == [t for t, _ in want] == ["LP", "LP", "PD", "PD"]
     np.testing.assert_allclose([v for _, v in got], [v for _, v in want], atol=1e-4)
+
+
+def test_period_two_discretisation_contains_the_period_one_orbit(wang):
+    # the grid over 2T is the period-1 grid twice: the period-1 HB orbit, written with the even
+    # harmonics of Omega/2, solves the period-2 equations to round-off, and its multipliers there
+    # are the squares of the period-1 ones
+    from gearctl.orbits.harmonic import HarmonicBalanceProblem
+
+    method = HarmonicBalance(harmonics=10)
+    p, u = wang.parameter_values({"Omega": 2.0}), np.zeros(1)
+    o = find_orbit(wang, {"Omega": 2.0}, method=method)
+    two = HarmonicBalanceProblem(wang, 2, method, 20)
+    C1 = o.discretisation._plain(o.unknowns)
+    C2 = np.zeros((41, 2))
+    C2[0] = C1[0]
+    C2[3::4], C2[4::4] = C1[1::2], C1[2::2]  # harmonic k of Omega = harmonic 2k of Omega/2
+    w2 = two.unknowns(C2)
+    assert np.abs(two.residual(w2, p, u)).max() < 1e-13
+    np.testing.assert_allclose(two.state0(w2), o.state0, atol=1e-14)
+    np.testing.assert_allclose(
+        np.sort_complex(two.monodromy_multipliers(w2, p, u)),
+        np.sort_complex(o.floquet.multipliers**2),
+        atol=1e-9,
+    )
