@@ -189,6 +189,7 @@ RESULT_MODULES = {
     "stability": "gearctl.linear.chart",
     "stiffness": "gearctl.gears.stiffness",
     "orbit": "gearctl.orbits.orbit",
+    "harmonic": "gearctl.bifurcation.harmonic",
 }
 """Where the result class of each file ``kind`` is defined (imported on first :func:`load`)."""
 

@@ -795,6 +795,104 @@ def continuation_section(model, params, out) -> Section:
 CONTINUATION_POINTS = 400
 """Most points of the report's continuation (a bound on its time)."""
 
+REPORT_HARMONICS = 12
+"""Harmonics of the report's harmonic-balance frequency response (modest: the report stays quick;
+``gearctl harmonic --harmonics H`` goes further)."""
+
+
+def harmonic_section(model, params, out) -> Section:
+    """The period-1 frequency response by harmonic balance over the report's continuation range.
+
+    Multi-harmonic balance with AFT (Cameron & Griffin 1989; Kahraman & Singh 1990), continued
+    over the same range as :func:`continuation_section` with :data:`REPORT_HARMONICS`
+    harmonics, drawn over the shooting branch, with its special points against shooting's,
+    the time-domain residual, the harmonic amplitudes and Hill's multipliers against the
+    engine's monodromy.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    params : dict
+        Parameter values overriding the model's defaults.
+    out : Path
+        The folder of the figures.
+
+    Returns
+    -------
+    Section
+        The section.
+    """
+    from gearctl import plots
+    from gearctl.bifurcation.harmonic import harmonic_response
+    from gearctl.bifurcation.options import ContinuationOptions
+    from gearctl.errors import NumericalError
+
+    title = "Harmonic balance"
+    setup = report_setup(model, params)
+    if setup.param is None:
+        return Section(title, "<p>The model has no parameter to continue in.</p>", {})
+    name, (start, stop) = setup.param, setup.continuation
+    opts = ContinuationOptions(max_points=CONTINUATION_POINTS)
+    try:
+        hb = harmonic_response(
+            model,
+            name,
+            (start, stop),
+            params,
+            harmonics=REPORT_HARMONICS,
+            options=opts,
+            compare=True,
+        )
+    except NumericalError as exc:
+        return Section(title, f"<p>No branch: {html.escape(str(exc))}</p>", {})
+    plots.save(plots.harmonic_response_plot(hb), out / "harmonic_response.png")
+    plots.save(plots.harmonic_amplitudes_plot(hb), out / "harmonic_amplitudes.png")
+    br, sh = hb.branch, hb.shooting
+    rows = []
+    for s in br.special_points:
+        same = [t.value for t in sh.special_points if t.type == s.type]
+        near = min(same, key=lambda v: abs(v - s.value)) if same else None
+        rows.append(
+            (
+                s.type,
+                f"{s.value:.8f}",
+                f"{near:.8f}" if near is not None else "-",
+                f"{abs(s.value - near):.1e}" if near is not None else "-",
+                f"{s.y_max:.5g}",
+            )
+        )
+    numbers = {f"{s.type} {i + 1} ({name})": s.value for i, s in enumerate(br.special_points)}
+    numbers.update(
+        {
+            "harmonics": REPORT_HARMONICS,
+            "points": len(br.points),
+            "max time-domain residual": float(np.max(hb.residual)),
+            "max Hill-monodromy disagreement": float(np.max(hb.disagreement)),
+            "harmonic balance time (s)": hb.elapsed_s,
+            "shooting time (s)": sh.elapsed_s,
+        }
+    )
+    body = (
+        "<p>Multi-harmonic balance (Kahraman &amp; Singh 1990; Blankenship &amp; Kahraman 1995) "
+        f"with {REPORT_HARMONICS} harmonics, the residual by alternating frequency-time on the "
+        "model's compiled field (Cameron &amp; Griffin 1989), continued from "
+        f"{html.escape(name)} = {start:g} to {stop:g}: {len(br.points)} points in "
+        f"{hb.elapsed_s:.2f} s (shooting: {len(sh.points)} points in {sh.elapsed_s:.2f} s), end: "
+        f"{html.escape(br.end_reason)}. Stability by Hill's method; the engine's monodromy of "
+        f"the reconstructed orbit differs from it by at most {np.max(hb.disagreement):.1e}; the "
+        f"relative time-domain residual is at most {np.max(hb.residual):.1e}.</p>"
+        + _table(rows, ["type", f"{name} (HB)", f"{name} (shooting)", "difference", "DTE max"])
+        + _figure(
+            "harmonic_response.png",
+            "The frequency response by harmonic balance over the shooting branch: solid where "
+            "stable, dashed where unstable",
+        )
+        + _figure("harmonic_amplitudes.png", "Amplitudes of the DTE's harmonics along the branch")
+    )
+    return Section(title, body, numbers)
+
+
 RESPONSE_BOUND = 10.0
 """A branch whose DTE grows past this many times the starting orbit's is shown only up to there."""
 
@@ -832,6 +930,7 @@ SECTIONS = [
     geometry_section,
     control_section,
     continuation_section,
+    harmonic_section,
 ]
 """The sections of the report, in order; each ``section(model, params, out)``."""
 

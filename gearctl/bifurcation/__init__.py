@@ -23,7 +23,9 @@ Where each part lives:
 * :mod:`~gearctl.bifurcation.switching` -- switching at PD points, :func:`cascade`,
   :class:`Cascade`, :func:`feigenbaum_ratios`;
 * :mod:`~gearctl.bifurcation.curves` -- :func:`two_parameter`, :class:`Curves`,
-  :class:`Curve`.
+  :class:`Curve`;
+* :mod:`~gearctl.bifurcation.harmonic` -- :func:`harmonic_response`, the frequency response
+  by harmonic balance with its accuracy and Hill stability per point, :class:`HarmonicBranch`.
 """
 
 from gearctl.bifurcation.branch import (
@@ -39,6 +41,7 @@ from gearctl.bifurcation.branch import (
 )
 from gearctl.bifurcation.curves import Curve, Curves, two_parameter
 from gearctl.bifurcation.diagram import BifurcationStudy, study
+from gearctl.bifurcation.harmonic import HarmonicBranch, harmonic_response
 from gearctl.bifurcation.options import TYPES, ContinuationOptions
 from gearctl.bifurcation.palc import continuation
 from gearctl.bifurcation.switching import Cascade, cascade, feigenbaum_ratios
@@ -48,6 +51,7 @@ __all__ = [
     "study",
     "END_REASONS",
     "FAILURES",
+    "HarmonicBranch",
     "TYPES",
     "Branch",
     "BranchPoint",
@@ -61,6 +65,7 @@ __all__ = [
     "cascade",
     "continuation",
     "feigenbaum_ratios",
+    "harmonic_response",
     "load_branch",
     "save_branch",
     "two_parameter",

@@ -173,6 +173,22 @@ def count(text):
     return v
 
 
+def positive_count(text):
+    """A whole number >= 1."""
+    v = count(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return v
+
+
+def tolerance(text):
+    """A positive finite number (a tolerance)."""
+    v = number(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
 # -- the commands ---------------------------------------------------------------------------------
 _SAMPLED_HELP = (
     "START:STOP:COUNT (COUNT values, both ends included) or V1,V2,...; a negative START: "
@@ -186,7 +202,8 @@ ranges (one syntax in every command):
                     --values and --values2, continue --values2. A list V1,V2,... or one value
                     works there too: --values 0.5:2.5:201, --values 1.2,1.45,1.8
   START:STOP        an interval, followed from START until the branch leaves it: continue
-                    --values 2.5:0.5 (STOP below START continues downwards)
+                    --values 2.5:0.5, harmonic --values 2.5:0.5 (STOP below START continues
+                    downwards)
   A negative START or first value is a value, not an option: --values -1:2:31 and
   --values=-1:2:31 are the same, as are --x0 -0.5,0 and --x0=-0.5,0."""
 
@@ -199,6 +216,8 @@ examples (built-in models; 'gearctl models' lists them, 'gearctl COMMAND --help'
   gearctl orbit wang2017 --set Omega=0.7 --set eps=0.2 --set Fm=0.1 --set Fah=0.1 \\
           --set zeta=0.05 --guess 1.2,0.2        # the saddle between two stable orbits
   gearctl continue wang2017 --param Omega --values 2.5:0.5
+  gearctl harmonic wang2017 --param Omega --values 2.5:0.5 --harmonics 20
+  gearctl orbit wang2017 --set Omega=1.45 --method harmonic --harmonics 20
   gearctl stability zajicek2017 --param Omega --values 0.3:2.5:100 --param2 kappa --values2 0:3:100
   gearctl report wang2017 --out report
 
@@ -277,8 +296,10 @@ first harmonics and the truncation tail; --out writes steady.json and steady_sta
     "orbit": """\
 Find a periodic orbit x(nT) = x(0) of period nT (n = --multiple, T the excitation period),
 stable or unstable, by Newton's method on single shooting (the engine's RK4, split at the
-contacts) or on collocation (Gauss-Legendre, the mesh split at the contact instants), and
-its Floquet multipliers from the exact monodromy matrix M = dx(nT)/dx(0). The forcing fixes
+contacts), on collocation (Gauss-Legendre, the mesh split at the contact instants) or by
+harmonic balance (--harmonics H, AFT; its multipliers by Hill's method, cross-checked
+against the engine's monodromy), and its Floquet multipliers from the exact monodromy
+matrix M = dx(nT)/dx(0). The forcing fixes
 the period, so no phase condition is needed. Newton starts from the closest n-period return
 of an attractor simulated from rest, or from the state --guess. When the orbit found closes
 already at mT (m a divisor of n), a note on stderr says so and the period-m orbit is
@@ -294,6 +315,19 @@ LQR or Pyragas's delayed feedback (Pyragas 1992); the laws of Wang et al. 2017 s
 Every run reports the open- and closed-loop multipliers, a controlled run from a perturbed
 state and the control effort; --out writes control.json, gains.json, statespace.txt,
 before_after.png and control_signal.png.""",
+    "harmonic": """\
+Frequency response by multi-harmonic balance, the method of Kahraman & Singh 1990 and
+Blankenship & Kahraman 1995 for gear pairs with backlash and time-varying stiffness: the
+states over the response period n T (--multiple n) as Fourier series of --harmonics H
+harmonics, the residual evaluated by alternating frequency-time (AFT, Cameron & Griffin
+1989) on the model's compiled right-hand side (the exact dead zone included) with exact
+Jacobians, continued in --param by pseudo-arclength through folds, with the folds (LP),
+period doublings (PD) and Neimark-Sacker points (NS) located. Stability by Hill's method on
+the HB solution, cross-checked against the engine's monodromy of the reconstructed orbit;
+at every point the time-domain residual and the amplitudes of the harmonics. --adaptive
+TOL raises H until the time-domain residual is below TOL. --out writes harmonic.json,
+branch.json, harmonic_response.png (over the shooting branch and a brute-force sweep),
+harmonic_amplitudes.png and multipliers.png.""",
     "continue": """\
 Continue a branch of periodic orbits (period n T) in one parameter by pseudo-arclength
 continuation (Keller 1977) from START until the parameter leaves [START, STOP], through
@@ -594,9 +628,17 @@ def _orbit_control(sub):
     )
     p.add_argument(
         "--method",
-        choices=["shooting", "collocation"],
+        choices=["shooting", "collocation", "harmonic"],
         default="shooting",
-        help="shooting on the event-split RK4 map (default) or collocation split at the contacts",
+        help="shooting on the event-split RK4 map (default), collocation split at the contacts, "
+        "or harmonic balance (AFT, Hill's multipliers)",
+    )
+    p.add_argument(
+        "--harmonics",
+        type=positive_count,
+        default=20,
+        metavar="H",
+        help="with --method harmonic: harmonics of the response frequency (default 20)",
     )
     p.add_argument(
         "--guess",
@@ -733,6 +775,60 @@ def _continue(sub):
     )
 
 
+def _harmonic(sub):
+    p = _add(
+        sub,
+        "harmonic",
+        "frequency response by harmonic balance (AFT), continued, with Hill stability",
+    )
+    _common(p)
+    p.add_argument("--param", required=True, metavar="NAME", help="the continued parameter")
+    p.add_argument(
+        "--values",
+        required=True,
+        type=interval,
+        metavar="START:STOP",
+        help="the interval followed: start at START, follow the branch until it leaves "
+        "[START, STOP] (no COUNT: the steps adapt); a negative START: --values=-1:2",
+    )
+    p.add_argument(
+        "--harmonics",
+        type=positive_count,
+        default=20,
+        metavar="H",
+        help="harmonics of the response frequency 2 pi/(n T) (default 20)",
+    )
+    p.add_argument(
+        "--multiple",
+        type=positive_count,
+        default=1,
+        metavar="n",
+        help="orbits of period n T (default 1; 2, 4, ... after period doublings)",
+    )
+    p.add_argument(
+        "--adaptive",
+        type=tolerance,
+        default=None,
+        metavar="TOL",
+        help="raise H at each point until the time-domain residual is below TOL",
+    )
+    p.add_argument(
+        "--max-points",
+        type=count,
+        default=2000,
+        metavar="N",
+        help="points on the branch at most (2000)",
+    )
+    p.add_argument(
+        "--sweep",
+        type=count,
+        default=101,
+        metavar="N",
+        help="with --out: draw the branch over a brute-force sweep of N values (default 101; "
+        "0: none) and the shooting branch",
+    )
+
+
 def build_parser():
     """The ``gearctl`` parser; each command sets ``args.command``, its module under
     :mod:`gearctl.cli.commands`."""
@@ -759,4 +855,5 @@ def build_parser():
     _linear(sub)
     _orbit_control(sub)
     _continue(sub)
+    _harmonic(sub)
     return parser

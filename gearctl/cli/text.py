@@ -108,13 +108,17 @@ def steady(model, ss, harmonics):
     )
 
 
+METHOD_NAMES = {"harmonic": "harmonic balance"}
+"""How the text names a method whose name is short for something (``PeriodicOrbit.method``)."""
+
+
 def orbit(model, orbit):
     from gearctl.orbits.floquet import format_multipliers
 
     fl = orbit.floquet
     return (
         f"{model.name}: periodic orbit of period {orbit.multiple}T = {orbit.period:.6g} by "
-        f"{orbit.method} ({orbit.iterations} Newton iterations, {orbit.elapsed_s:.3f} s)\n"
+        f"{METHOD_NAMES.get(orbit.method, orbit.method)} ({orbit.iterations} Newton iterations, {orbit.elapsed_s:.3f} s)\n"
         f"  x(0) = "
         + named(model.state_names, orbit.state0)
         + "\n  multipliers: "
@@ -122,6 +126,27 @@ def orbit(model, orbit):
         + f"  ->  {fl.stability}\n"
         f"  DTE range: [{orbit.y_range[0]:.6g}, {orbit.y_range[1]:.6g}]\n"
         f"  residual {orbit.residual:.2e}, |det M - exp(int tr J)| = {fl.liouville_error:.2e}"
+    )
+
+
+def harmonic_check(check):
+    """The lines a harmonic-balance orbit adds: Hill against the monodromy, the residual, the
+    harmonics' decay (empty for the other methods)."""
+    if not check:
+        return ""
+    from gearctl.orbits.floquet import format_multipliers
+
+    amps = [a for a in check["amplitudes"] if a == a]  # k = 0..H
+    top = max(amps[1:], default=0.0)
+    tail = amps[-1] / top if top > 0 else float("nan")
+    hill = format_multipliers([complex(*m) for m in check["hill_multipliers"]])
+    mono = format_multipliers([complex(*m) for m in check["monodromy_multipliers"]])
+    return (
+        f"\n  Hill's multipliers: {hill}"
+        f"\n  engine monodromy of the reconstructed orbit: {mono}  (disagreement "
+        f"{check['hill_monodromy_disagreement']:.1e})"
+        f"\n  H = {check['harmonics']}: time-domain residual {check['time_residual']:.2e}, "
+        f"|Y_H| / max_k>0 |Y_k| = {tail:.1e}"
     )
 
 
@@ -232,4 +257,68 @@ def continuation(model, st):
                 f"{c.type} curve in ({st.param}, {st.curves.param2}): "
                 + ", ".join(f"({v:.6g}, {v2:.4g})" for v, v2 in c.points)
             )
+    return "\n".join(lines)
+
+
+def _special_point_lines(b):
+    lines = []
+    for s in b.special_points:
+        how = "located" if s.located else "bracketed"
+        lines.append(
+            f"  {s.type} at {b.param} = {s.value:.10g}  (DTE max {s.y_max:.6g}, "
+            f"{how} to {s.precision:.1e})"
+        )
+    return lines
+
+
+def special_point_gap(a, b):
+    """The largest distance from a special point of branch ``a`` to the nearest of ``b`` of its
+    type (None when a type of ``a`` has none in ``b``, or ``a`` has none)."""
+    gaps = []
+    for s in a.special_points:
+        same = [abs(s.value - t.value) for t in b.special_points if t.type == s.type]
+        if not same:
+            return None
+        gaps.append(min(same))
+    return max(gaps) if gaps else None
+
+
+def harmonic(model, hb):
+    import numpy as np
+
+    b = hb.branch
+    adaptive = f", adaptive to {hb.adaptive:.1e}" if hb.adaptive is not None else ""
+    used = hb.harmonics_used
+    H = (
+        f"H = {int(used.min())}..{int(used.max())}"
+        if used.size and used.min() != used.max()
+        else f"H = {hb.harmonics}"
+    )
+    lines = [
+        f"{model.name}: harmonic balance ({H}{adaptive}), period-{b.multiple}T branch in "
+        f"{b.param}, {len(b.points)} points, {b.newton_steps} Newton steps, {hb.elapsed_s:.2f} s; "
+        f"end: {b.end_reason}"
+    ]
+    lines += _special_point_lines(b)
+    if len(b.points):
+        A = np.asarray(hb.amplitudes, float)
+        last = np.array([row[np.isfinite(row)][-1] for row in A])
+        tail = float(np.max(last / np.nanmax(A[:, 1:], axis=1)))
+        lines.append(
+            f"  time-domain residual at most {float(np.max(hb.residual)):.1e} over the branch; "
+            f"highest harmonic |Y_H| / max_k>0 |Y_k| at most {tail:.1e}"
+        )
+        i = int(np.argmax(hb.disagreement))
+        lines.append(
+            "  Hill against the engine's monodromy multipliers: largest disagreement "
+            f"{float(hb.disagreement[i]):.1e} (at {b.param} = {b.points[i].value:.6g})"
+        )
+    if hb.shooting is not None:
+        s = hb.shooting
+        gap = special_point_gap(b, s)
+        where = f"; special points within {gap:.1e} of shooting's" if gap is not None else ""
+        lines.append(
+            f"  shooting on the same interval: {len(s.points)} points, {s.elapsed_s:.2f} s, "
+            f"{len(s.special_points)} special points{where}"
+        )
     return "\n".join(lines)

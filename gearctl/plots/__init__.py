@@ -11,6 +11,7 @@ Where each lives:
 * :mod:`~gearctl.plots.sweeps` -- bifurcation diagram, RMS/Lyapunov curves, Poincare maps of a sweep;
 * :mod:`~gearctl.plots.orbits` -- a periodic orbit and its Floquet multipliers;
 * :mod:`~gearctl.plots.bifurcation` -- continued branches, multipliers along them, two-parameter curves;
+* :mod:`~gearctl.plots.harmonic` -- a harmonic-balance frequency response and its harmonic amplitudes;
 * :mod:`~gearctl.plots.linear` -- stability charts, periodic steady states;
 * :mod:`~gearctl.plots.feedback` -- controller before/after, control signal;
 * :mod:`~gearctl.plots.gears` -- mesh stiffness, waveforms over the mesh phase.
@@ -19,6 +20,7 @@ Where each lives:
 from gearctl.plots.bifurcation import branch_multipliers_plot, branch_plot, two_parameter_plot
 from gearctl.plots.feedback import control_before_after_plot, control_signal_plot
 from gearctl.plots.gears import mesh_stiffness_plot, waveform_plot
+from gearctl.plots.harmonic import harmonic_amplitudes_plot, harmonic_response_plot
 from gearctl.plots.linear import stability_chart_plot, steady_state_plot
 from gearctl.plots.orbits import multipliers_plot, orbit_phase_plot
 from gearctl.plots.simulation import phase_portrait_plot, poincare_plot, time_series_plot
@@ -32,6 +34,8 @@ __all__ = [
     "control_before_after_plot",
     "control_signal_plot",
     "figure",
+    "harmonic_amplitudes_plot",
+    "harmonic_response_plot",
     "mesh_stiffness_plot",
     "multipliers_plot",
     "orbit_phase_plot",

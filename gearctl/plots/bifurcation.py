@@ -24,7 +24,7 @@ def _stability_runs(points):
     return runs
 
 
-def _draw_branch(ax, br, colour):
+def _draw_branch(ax, br, colour, label=None):
     for stable, pts in _stability_runs(br.points):
         v = [q.value for q in pts]
         P = np.array([q.dte for q in pts])
@@ -33,7 +33,11 @@ def _draw_branch(ax, br, colour):
             ax.plot(v, P[:, k], style, color=colour, lw=lw)
         ax.plot(v, [q.y_max for q in pts], style, color=colour, lw=0.5, alpha=0.6)
     ax.plot(
-        [], [], "-", color=colour, label=f"period {br.multiple}T (solid stable, dashed unstable)"
+        [],
+        [],
+        "-",
+        color=colour,
+        label=label or f"period {br.multiple}T (solid stable, dashed unstable)",
     )
     marks = {"PD": "o", "LP": "s"}
     labels = []
@@ -45,7 +49,11 @@ def _draw_branch(ax, br, colour):
 
 
 def branch_plot(
-    branches: Sequence, sweep=None, title: str | None = None, ax: Axes | None = None
+    branches: Sequence,
+    sweep=None,
+    title: str | None = None,
+    ax: Axes | None = None,
+    labels: Sequence[str] | None = None,
 ) -> Figure:
     """Continued branches (solid where stable, dashed where unstable), special points labelled.
 
@@ -62,6 +70,8 @@ def branch_plot(
         The title (default: model and parameter).
     ax : Axes, optional
         Draw into these axes; else a new figure is made.
+    labels : sequence of str, optional
+        The legend entry of each branch (default: its period, solid stable, dashed unstable).
 
     Returns
     -------
@@ -73,16 +83,17 @@ def branch_plot(
         for pts, _, _ in sweep_branches(sweep):
             dte_scatter(ax, pts, ms=1.5, color="0.6", alpha=0.7, zorder=0)
         ax.plot([], [], ".", color="0.55", label="brute-force sweep (t = kT)")
-    labels = []
+    marks = []
     for j, br in enumerate(branches):
-        labels += _draw_branch(ax, br, f"C{j % 10}")
+        names = labels[j] if labels is not None and j < len(labels) else None
+        marks += _draw_branch(ax, br, f"C{j % 10}", names)
     first = branches[0]
     ax.set_xlabel(first.param)
     ax.set_ylabel("DTE at t = kT (thin: max of the DTE)")
     ax.set_title(title or f"{first.model}: continuation in {first.param}", fontsize=10)
     ax.legend(loc="best", fontsize=7)
     tidy(fig)
-    place_labels(ax, [a for a, _ in labels], [t for _, t in labels])  # none overlapping
+    place_labels(ax, [a for a, _ in marks], [t for _, t in marks])  # none overlapping
     return fig
 
 

@@ -63,7 +63,7 @@ def test_every_example_parses_on_a_built_in_model():
 
 def test_the_orbit_examples_run_as_written(capsys):
     ran = [e for e in _examples() if e.startswith("gearctl orbit")]
-    assert len(ran) == 2
+    assert len(ran) == 3
     for example in ran:
         assert main(shlex.split(example)[1:] + ["--json"]) == 0, example
         capsys.readouterr()

@@ -61,14 +61,50 @@ def _minimal(model, params, method, found, requested, m):
     )
 
 
+def _method(args):
+    """The orbit method of ``--method`` (``--harmonics`` for harmonic balance)."""
+    from gearctl.orbits import Collocation, Shooting
+
+    if args.method == "collocation":
+        return Collocation()
+    if args.method == "harmonic":
+        from gearctl.orbits.harmonic import HarmonicBalance
+
+        return HarmonicBalance(harmonics=args.harmonics)
+    return Shooting()
+
+
+def _harmonic_check(model, orbit):
+    """The HB orbit's Hill multipliers, the engine's monodromy ones, their disagreement and the
+    time-domain residual, as JSON fields (empty for the other methods)."""
+    if orbit.method != "harmonic" or orbit.discretisation is None:
+        return {}
+    import numpy as np
+
+    from gearctl.bifurcation.harmonic import diagnostics
+
+    p = model.parameter_values(orbit.params)
+    u = np.zeros(len(model.inputs))
+    d = diagnostics(orbit.discretisation, orbit.unknowns, p, u)
+    return {
+        "harmonics": d["harmonics"],
+        "amplitudes": d["amplitudes"].tolist(),
+        "time_residual": d["residual"],
+        "hill_multipliers": [[m.real, m.imag] for m in d["hill"]],
+        "monodromy_multipliers": [[m.real, m.imag] for m in d["monodromy"]],
+        "hill_monodromy_disagreement": d["disagreement"],
+    }
+
+
 def run(args):
-    """Find the orbit by shooting or collocation and print x(0) and the multipliers."""
+    """Find the orbit by shooting, collocation or harmonic balance and print x(0) and the
+    multipliers (for harmonic balance, Hill's and the engine monodromy's)."""
     from gearctl.engine import engine
-    from gearctl.orbits import Collocation, Shooting, find_orbit
+    from gearctl.orbits import find_orbit
 
     model, params = load(args)
     guess = _guess(args, model)
-    method = Collocation() if args.method == "collocation" else Shooting()
+    method = _method(args)
     started = time.perf_counter()
     engine(model)  # compiled or loaded now: the search's time below does not include it
     setup_s = time.perf_counter() - started
@@ -85,7 +121,8 @@ def run(args):
         sim = attractor_simulation(model, orbit)
         out.figure(plots.orbit_phase_plot(orbit, sim), "orbit_phase.png")
         out.figure(plots.multipliers_plot(orbit), "multipliers.png")
-    shown = text.orbit(model, orbit)
+    check = _harmonic_check(model, orbit)
+    shown = text.orbit(model, orbit) + text.harmonic_check(check)
     if setup_s > COMPILE_NOTE_S:
         shown += (
             f"\n  not counted in that time: {setup_s:.1f} s building the model's compiled "
@@ -94,4 +131,5 @@ def run(args):
     summary = orbit.summary()
     if orbit.multiple != requested:
         summary["requested_multiple"] = requested
+    summary.update(check)
     out.emit(summary, shown)
