@@ -53,8 +53,8 @@ def harmonic_amplitudes_plot(result, ax: Axes | None = None) -> Figure:
 
     Harmonic :math:`k` has the frequency :math:`k\\,2\\pi/(nT)`; the dead zone's kink makes the
     amplitudes decay algebraically in :math:`k`, so the highest harmonics show how much the
-    truncation leaves out. The first :data:`SHOWN_HARMONICS` are drawn one by one, the rest
-    as one grey band.
+    truncation leaves out. Up to :data:`SHOWN_HARMONICS` + 1 harmonics are drawn one by one;
+    of more, the first :data:`SHOWN_HARMONICS`, and the rest as one grey band.
 
     Parameters
     ----------
@@ -73,10 +73,11 @@ def harmonic_amplitudes_plot(result, ax: Axes | None = None) -> Figure:
     A = np.asarray(result.amplitudes, float)
     A = np.where(A > 0, A, np.nan)  # log scale: a zero harmonic is left out
     cmap = colormaps["viridis"]
-    shown = min(A.shape[1], SHOWN_HARMONICS) if A.ndim == 2 else 0
+    width = A.shape[1] if A.ndim == 2 else 0
+    shown = width if width <= SHOWN_HARMONICS + 1 else SHOWN_HARMONICS  # no band of one
     for k in range(shown):
         ax.plot(v, A[:, k], "-", lw=1.0, color=cmap(k / max(shown - 1, 1)), label=f"k = {k}")
-    if A.ndim == 2 and A.shape[1] > shown:
+    if width > shown:
         rest = A[:, shown:]
         lo, hi = np.nanmin(rest, axis=1), np.nanmax(rest, axis=1)
         ax.fill_between(
