@@ -67,9 +67,15 @@ def test_json_has_the_fields_of_continue_and_the_harmonic_balance(harmonic_json,
         assert isinstance(q["residual"], float) and 0 <= q["residual"] < 0.1
         assert len(q["multipliers"]) == 2 and all(len(m) == 2 for m in q["multipliers"])
         assert isinstance(q["stable"], bool)
-        # the branch's multipliers are Hill's; the engine's monodromy agrees with them
-        assert np.allclose(q["multipliers"], q["hill_multipliers"], atol=1e-12)
-        assert q["hill_monodromy_disagreement"] < 1e-2
+        # the branch's multipliers are the engine monodromy's (HarmonicBalance's default), and
+        # Hill's agree with them to the disagreement reported
+        assert np.allclose(q["multipliers"], q["monodromy_multipliers"], atol=1e-12)
+        hill = np.array([complex(*m) for m in q["hill_multipliers"]])
+        mono = np.array([complex(*m) for m in q["monodromy_multipliers"]])
+        assert q["hill_monodromy_disagreement"] == pytest.approx(
+            max(min(abs(h - mono)) for h in hill), abs=1e-12
+        )
+        assert q["hill_monodromy_disagreement"] < 0.1
     cont_sp = continue_json["special_points"][0]
     for s in data["special_points"]:
         assert set(s) == set(cont_sp)  # type, value, x_max, located, precision, bracket
@@ -180,7 +186,7 @@ def test_orbit_method_harmonic_against_shooting(capsys):
     mu_mono = np.array([complex(*m) for m in hb["monodromy_multipliers"]])
     mu_sh = np.array([complex(*m) for m in sh["multipliers"]])
     # the unstable period-1 orbit at Omega = 1.45 (PD side): -1.2521612 and -0.5646611
-    np.testing.assert_allclose(mu_hill, mu_hb, atol=1e-12)
+    np.testing.assert_allclose(mu_mono, mu_hb, atol=1e-12)  # the orbit's: the engine's
     np.testing.assert_allclose(mu_hill, mu_sh, atol=1e-2)  # H = 20: 3.5e-3 measured
     np.testing.assert_allclose(mu_mono, mu_sh, atol=1e-4)  # 1.4e-5 measured
     assert hb["hill_monodromy_disagreement"] == pytest.approx(

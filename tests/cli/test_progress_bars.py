@@ -24,6 +24,10 @@ COMMANDS = {
         ["continue", "wang2017", "--param", "Omega", "--values", "1.2:1.6"],
         "continue Omega [",
     ),
+    "harmonic": (
+        ["harmonic", "wang2017", "--param", "Omega", "--values", "2.5:1.7", "--harmonics", "8"],
+        "harmonic Omega [",
+    ),
     "stability": (
         ["stability", "zajicek2017", "--param", "Omega", "--values", "0.5:3:6"]
         + ["--param2", "kappa", "--values2", "0:0.5:5"],

@@ -28,9 +28,9 @@ def test_fields_and_shapes(hb):
     assert hb.hill_multipliers.shape == hb.monodromy_multipliers.shape == (n, 2)
     assert hb.residual.shape == hb.disagreement.shape == (n,)
     assert isinstance(hb.shooting, Branch) and hb.shooting.method == "shooting"
-    # the branch's multipliers are Hill's (the HB problem's monodromy is Hill's)
+    # the branch's multipliers are the engine monodromy's (HarmonicBalance's default)
     mu = np.array([q.multipliers for q in hb.branch.points])
-    np.testing.assert_allclose(mu, hb.hill_multipliers, atol=1e-12)
+    np.testing.assert_allclose(mu, hb.monodromy_multipliers, atol=1e-12)
 
 
 def test_per_point_numbers_are_the_problem_s(hb):
