@@ -323,8 +323,8 @@ harmonics, the residual evaluated by alternating frequency-time (AFT, Cameron & 
 1989) on the model's compiled right-hand side (the exact dead zone included) with exact
 Jacobians, continued in --param by pseudo-arclength through folds, with the folds (LP),
 period doublings (PD) and Neimark-Sacker points (NS) located. Stability by Hill's method on
-the HB solution, cross-checked against the engine's monodromy of the reconstructed orbit;
-at every point the time-domain residual and the amplitudes of the harmonics. --adaptive
+the HB solution and by the engine's monodromy of the reconstructed orbit (the branch's),
+with their disagreement; at every point the time-domain residual and the amplitudes of the harmonics. --adaptive
 TOL raises H until the time-domain residual is below TOL. --out writes harmonic.json,
 branch.json, harmonic_response.png (over the shooting branch and a brute-force sweep),
 harmonic_amplitudes.png and multipliers.png.""",

@@ -35,9 +35,8 @@ def test_fields_and_shapes(hb):
 
 def test_per_point_numbers_are_the_problem_s(hb):
     """Recompute the last point from a fresh HB solve at its parameter value."""
-    from gearctl.orbits.harmonic import HarmonicBalance
-
     from gearctl.orbits import find_orbit
+    from gearctl.orbits.harmonic import HarmonicBalance
 
     model = gearctl.load_model("wang2017")
     q = hb.branch.points[-1]
