@@ -795,7 +795,7 @@ def continuation_section(model, params, out) -> Section:
 CONTINUATION_POINTS = 400
 """Most points of the report's continuation (a bound on its time)."""
 
-REPORT_HARMONICS = 12
+REPORT_HARMONICS = 16
 """Harmonics of the report's harmonic-balance frequency response (modest: the report stays quick;
 ``gearctl harmonic --harmonics H`` goes further)."""
 

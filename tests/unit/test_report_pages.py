@@ -179,3 +179,22 @@ def test_simulation_says_what_the_response_is(tmp_path):
     assert np.abs(x[12:] - x[:12]).max() < 1e-6 and np.ptp(x[:12]) > 1e-3  # period 12 indeed
     assert detect_period(sim.poincare) == 12
     assert sec.numbers["response period (T)"] == 12 and "<b>period 12</b>" in sec.body
+
+
+def test_harmonic_section_is_shooting_s_branch_by_harmonic_balance(tmp_path, monkeypatch):
+    """The report's HB frequency response, on a short range through wang2017's upper PD."""
+    import dataclasses
+
+    model = load_model("wang2017")
+    setup = R.report_setup(model)
+    short = dataclasses.replace(setup, continuation=(2.5, 1.8))
+    monkeypatch.setattr(R, "report_setup", lambda m, p=None: short)
+    sec = R.harmonic_section(model, {}, tmp_path)
+    assert R.harmonic_section in R.SECTIONS and sec.title == "Harmonic balance"
+    assert sec.numbers["harmonics"] == R.REPORT_HARMONICS
+    # H = 16 on the exact dead zone: 1.4e-6 from shooting's 1.921948139 (256 RK4 steps)
+    assert sec.numbers["PD 1 (Omega)"] == pytest.approx(1.921948139, abs=1e-5)
+    assert sec.numbers["max Hill-monodromy disagreement"] < 0.1
+    assert "harmonic_response.png" in sec.body and "(shooting)" in sec.body
+    assert (tmp_path / "harmonic_response.png").stat().st_size > 0
+    assert (tmp_path / "harmonic_amplitudes.png").stat().st_size > 0
