@@ -24,6 +24,15 @@ RUNS = {
         + ["--param2", "zeta", "--values2", "0.05,0.06"],
         {"branch.json": "Branch", "curves.json": "Curves"},
     ),
+    "harmonic": (
+        ["harmonic", "wang2017", "--param", "Omega", "--values", "2.5:2.3", "--harmonics", "6"]
+        + ["--sweep", "3"],
+        {
+            "harmonic.json": "HarmonicBranch",
+            "branch.json": "Branch",
+            "branch_shooting.json": "Branch",
+        },
+    ),
     "control": (
         ["control", "wang2017", "--method", "dlqr", "--periods", "20"],
         {"control.json": "ControlResult", "gains.json": "Gains"},
