@@ -196,3 +196,16 @@ def test_orbit_method_harmonic_against_shooting(capsys):
     code, out, err = run(capsys, "orbit", "wang2017", "--set", "Omega=1.45", "--method", "harmonic")
     assert code == 0 and "by harmonic balance (" in out and "Hill's multipliers:" in out
     assert "engine monodromy of the reconstructed orbit:" in out
+
+
+def test_adaptive_raises_h_until_the_residual_is_below_the_tolerance(capsys):
+    argv = ["harmonic", "wang2017", *RANGE, "--harmonics", "8", "--adaptive", "5e-3", "--json"]
+    code, out, err = run(capsys, *argv)
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["adaptive"] == 5e-3 and data["harmonics"] == 8
+    hs = [q["harmonics"] for q in data["branch"]]
+    assert min(hs) >= 8 and max(hs) > 8  # raised where H = 8 does not resolve the orbit
+    for q in data["branch"]:
+        assert q["residual"] <= 5e-3 and len(q["amplitudes"]) == q["harmonics"] + 1
+    assert data["max_residual"] == max(q["residual"] for q in data["branch"])
