@@ -123,3 +123,22 @@ def test_bad_arguments_name_themselves(kwargs, message):
     model = gearctl.load_model("wang2017")
     with pytest.raises(InputError, match=message):
         harmonic_response(model, "Omega", (2.2, 2.0), **kwargs)
+
+
+def _leaves(x):
+    if isinstance(x, dict):
+        for v in x.values():
+            yield from _leaves(v)
+    elif isinstance(x, list):
+        for v in x:
+            yield from _leaves(v)
+    else:
+        yield x
+
+
+def test_summary_is_plain_python(hb):
+    import json
+
+    leaves = list(_leaves(hb.summary()))
+    assert all(type(v) in (int, float, bool, str, type(None)) for v in leaves)
+    json.dumps(hb.summary(), allow_nan=False)
