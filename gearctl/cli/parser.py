@@ -636,7 +636,7 @@ def _orbit_control(sub):
     p.add_argument(
         "--harmonics",
         type=positive_count,
-        default=20,
+        default=None,
         metavar="H",
         help="with --method harmonic: harmonics of the response frequency (default 20)",
     )

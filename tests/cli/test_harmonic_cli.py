@@ -165,9 +165,16 @@ def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
     assert err.count("\n") == 1 and err.startswith("error: ") and message in err, err
 
 
-def test_orbit_method_harmonic_bad_harmonics(capsys):
-    code, out, err = run(capsys, "orbit", "wang2017", "--method", "harmonic", "--harmonics", "0")
-    assert code == 2 and out == "" and err.count("\n") == 1 and "--harmonics" in err
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--method", "harmonic", "--harmonics", "0"], "--harmonics: expected a whole number >= 1"),
+        (["--harmonics", "10"], "--harmonics: only with --method harmonic, not shooting"),
+    ],
+)
+def test_orbit_harmonics_bad_input(capsys, argv, message):
+    code, out, err = run(capsys, "orbit", "wang2017", *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err
 
 
 def test_orbit_method_harmonic_against_shooting(capsys):

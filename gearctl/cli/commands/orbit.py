@@ -20,6 +20,9 @@ from gearctl.cli.commands import load
 from gearctl.cli.output import Output
 from gearctl.cli.parser import UsageError
 
+HARMONICS = 20
+"""``--harmonics`` of ``--method harmonic`` when not given."""
+
 COMPILE_NOTE_S = 0.1
 """Engine set-up longer than this (a compilation, not a cache hit) is said in the text."""
 
@@ -65,12 +68,14 @@ def _method(args):
     """The orbit method of ``--method`` (``--harmonics`` for harmonic balance)."""
     from gearctl.orbits import Collocation, Shooting
 
+    if args.harmonics is not None and args.method != "harmonic":
+        raise UsageError(f"--harmonics: only with --method harmonic, not {args.method}")
     if args.method == "collocation":
         return Collocation()
     if args.method == "harmonic":
         from gearctl.orbits.harmonic import HarmonicBalance
 
-        return HarmonicBalance(harmonics=args.harmonics)
+        return HarmonicBalance(harmonics=args.harmonics or HARMONICS)
     return Shooting()
 
 
