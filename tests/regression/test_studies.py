@@ -44,6 +44,22 @@ def continuation(md):
     assert 3.5 < order < 4.5, row
 
 
+def harmonic_balance(md):
+    # no published value: against shooting on the exact dead zone. HB reaches shooting's special
+    # points to 1e-4 at a moderate H, its orbit error falls algebraically (the kink: order ~3), and
+    # the closed-form one-term balance (describing function) is gearctl's HB at H = 1
+    m = re.search(r"every special point within 1e-4 of shooting: \*\*(\d+)\*\*", md)
+    assert m and 2 <= int(m.group(1)) <= 64, m
+    orders = [float(v) for v in re.findall(r"Omega [\d.]+: ([\d.]+)", md.split("; orbit ")[1])]
+    assert orders and all(2.0 < o < 5.0 for o in orders), orders
+    m = re.search(r"differ by at\s+most ([\d.e+-]+) in the DTE maximum", md)
+    assert m and float(m.group(1)) < 1e-3, m
+    # the one-term folds are off shooting's by more than the 1e-4 that H harmonics reach
+    m = re.search(r"Folds of the one-term answer against shooting: closed form ([\d., ]+);", md)
+    folds = [float(v) for v in m.group(1).split(",")]
+    assert len(folds) == 2 and abs(folds[1] - 0.75000) > 1e-3, folds
+
+
 def integrator_accuracy(md):
     # no published value: against cvodes at rtol 1e-13, event-split RK4 beats plain RK4
     rows = [r for r in _rows(md, "1.2") if len(r) == 4]
@@ -93,6 +109,7 @@ CHECKS = {
     for f in (
         chaos_control,
         continuation,
+        harmonic_balance,
         integrator_accuracy,
         mesh_stiffness,
         periodic_orbits,
