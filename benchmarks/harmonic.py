@@ -6,6 +6,8 @@ In one run:
    points are exact to ~1e-9: PD 1.92195, 1.32461, LP 0.57677, 0.75000);
 2. the smallest number of harmonics H whose HB branch matches every special point of the
    reference to ``--tol`` (default 1e-4), found by trying H = 2, 3, 4, 6, 8, ... in turn;
+   (the multipliers, so the PD test functions, from the engine's monodromy of the HB orbit; the
+   same search with Hill's multipliers, the default, is printed beside it);
 3. that HB branch timed against shooting continuation of the same branch, at its default 256
    steps per period and at the fewest steps per period (of 16, 24, 32, 48, 64, ...) that also match
    the reference to ``--tol`` (equal accuracy); each the median of ``--repeat`` runs, the methods
@@ -132,7 +134,8 @@ def main():
         + (f"{N}" if N else f"none up to {STEPS[-1]}")
     )
 
-    runs = [(f"HB, H = {H}", HarmonicBalance(harmonics=H)), ("shooting, 256 steps", Shooting())]
+    best = HarmonicBalance(harmonics=H, monodromy="engine")
+    runs = [(f"HB, H = {H}", best), ("shooting, 256 steps", Shooting())]
     if N and N != 256:
         runs.append((f"shooting, {N} steps", Shooting(steps_per_period=N)))
     res = timed(model, runs, args.repeat)
@@ -166,7 +169,7 @@ def main():
     if args.profile or t_hb > equal:
         print()
         print(f"profile of the HB branch (H = {H}), by internal time:")
-        print(profile(model, HarmonicBalance(harmonics=H)))
+        print(profile(model, best))
     return 0
 
 

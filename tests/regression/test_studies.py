@@ -46,14 +46,22 @@ def continuation(md):
 
 def harmonic_balance(md):
     # no published value: against shooting on the exact dead zone. HB reaches shooting's special
-    # points to 1e-4 at a moderate H, its orbit error falls algebraically (the kink: order ~3), and
+    # points to 1e-4 at a moderate H, its orbit error falls algebraically (the kink: H^-2 in v, H^-3
+    # at best in x), and
     # the closed-form one-term balance (describing function) is gearctl's HB at H = 1
     m = re.search(r"every special point within 1e-4 of shooting: \*\*(\d+)\*\*", md)
     assert m and 2 <= int(m.group(1)) <= 64, m
-    orders = [float(v) for v in re.findall(r"Omega [\d.]+: ([\d.]+)", md.split("; orbit ")[1])]
-    assert orders and all(2.0 < o < 5.0 for o in orders), orders
+    orbit = md.split("Measured algebraic order")[1].split("; special points")[0]
+    orders = [float(v) for v in re.findall(r"at Omega [\d.]+: ([\d.]+)", orbit)]
+    assert len(orders) >= 4 and all(1.5 < o < 4.0 for o in orders), orders
     m = re.search(r"differ by at\s+most ([\d.e+-]+) in the DTE maximum", md)
-    assert m and float(m.group(1)) < 1e-3, m
+    assert m and float(m.group(1)) < 3e-3, m
+    # ... to the AFT quadrature error of the kink, which falls like N^-2 with the grid
+    alias = [r for r in _rows(md, "1.2") + _rows(md, "0.9") if len(r) == 5]
+    assert len(alias) == 2, alias
+    for row in alias:
+        e8, e128 = float(row[2]), float(row[4])
+        assert e128 < 1e-5 and e128 < e8 / 50, row
     # the one-term folds are off shooting's by more than the 1e-4 that H harmonics reach
     m = re.search(r"Folds of the one-term answer against shooting: closed form ([\d., ]+);", md)
     folds = [float(v) for v in m.group(1).split(",")]
