@@ -6,8 +6,8 @@ In one run:
    points are exact to ~1e-9: PD 1.92195, 1.32461, LP 0.57677, 0.75000);
 2. the smallest number of harmonics H whose HB branch matches every special point of the
    reference to ``--tol`` (default 1e-4), found by trying H = 2, 3, 4, 6, 8, ... in turn;
-   (the multipliers, so the PD test functions, from the engine's monodromy of the HB orbit; the
-   same search with Hill's multipliers, the default, is printed beside it);
+   (the multipliers, so the PD test functions, from the engine's monodromy of the HB orbit, the
+   default; the same search with Hill's multipliers, ``monodromy="hill"``, is printed beside it);
 3. that HB branch timed against shooting continuation of the same branch, at its default 256
    steps per period and at the fewest steps per period (of 16, 24, 32, 48, 64, ...) that also match
    the reference to ``--tol`` (equal accuracy); each the median of ``--repeat`` runs, the methods
@@ -120,13 +120,24 @@ def main():
     )
 
     H, hb_branch, t_search = smallest(
-        model, ref, args.tol, lambda h: HarmonicBalance(harmonics=h), HARMONICS
+        model, ref, args.tol, lambda h: HarmonicBalance(harmonics=h, monodromy="engine"), HARMONICS
     )
     if H is None:
         print(f"no H up to {HARMONICS[-1]} matches every special point to {args.tol:g}")
         return 1
     print(
-        f"smallest H with every special point within {args.tol:g}: H = {H} (search {t_search:.1f} s)"
+        f"smallest H with every special point within {args.tol:g} (multipliers from the engine's "
+        f"monodromy of the HB orbit, the default): H = {H} (search {t_search:.1f} s)"
+    )
+    hill_grid = tuple(h for h in HARMONICS if h <= 2 * H)
+    H_hill, _, t_hill = smallest(
+        model, ref, args.tol, lambda h: HarmonicBalance(harmonics=h, monodromy="hill"), hill_grid
+    )
+    print(
+        'with Hill\'s multipliers (monodromy="hill"): '
+        + (f"H = {H_hill}" if H_hill else f"no H up to {hill_grid[-1]}")
+        + f" (search {t_hill:.1f} s; Hill's method converges slowly on the exact dead zone: "
+        "its Jacobian jumps at the contacts)"
     )
     N, _, _ = smallest(model, ref, args.tol, lambda n: Shooting(steps_per_period=n), STEPS)
     print(

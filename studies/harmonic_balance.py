@@ -404,7 +404,9 @@ def main():
     hill_rows = []
     for H in (16,) if quick else (8, 16, 32):
         t0 = time.perf_counter()
-        b = continuation(wang, "Omega", (2.5, 0.5), method=HarmonicBalance(harmonics=H))
+        b = continuation(
+            wang, "Omega", (2.5, 0.5), method=HarmonicBalance(harmonics=H, monodromy="hill")
+        )
         el = time.perf_counter() - t0
         hill_rows.append(
             (
@@ -466,7 +468,7 @@ def main():
             + ")."
         ),
         "",
-        "With the multipliers from Hill's method (`HarmonicBalance()`'s default; the eigenvalues of "
+        'With the multipliers from Hill\'s method (`HarmonicBalance(monodromy="hill")`; the eigenvalues of '
         "the HB Jacobian with the d/dt term, selected by the eigenvector-symmetry rule of Lazarus & "
         "Thomas 2010), the same branch:",
         "",
