@@ -85,13 +85,15 @@ def timed(model, runs, repeat):
 
 
 def profile(model, method, lines=18):
-    """The top ``lines`` functions of one HB branch by internal time (cProfile)."""
+    """The top ``lines`` functions of one HB branch by cumulative and by internal time (cProfile)."""
     pr = cProfile.Profile()
     pr.enable()
     branch(model, method)
     pr.disable()
     s = io.StringIO()
-    pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(lines)
+    st = pstats.Stats(pr, stream=s)
+    st.sort_stats("cumulative").print_stats(lines)
+    st.sort_stats("tottime").print_stats(lines)
     return s.getvalue()
 
 
@@ -152,14 +154,16 @@ def main():
     res = timed(model, runs, args.repeat)
     print()
     print(
-        f"{'method':>22} {'points':>6} {'Newton':>6} {'time s (median [min-max])':>28} {'shooting/HB':>11}"
+        f"{'method':>22} {'points':>6} {'Newton':>6} {'ms/step':>7} "
+        f"{'time s (median [min-max])':>28} {'time / HB':>12}"
     )
     t_hb = res[runs[0][0]][0]
     for name, _ in runs:
         med, lo, hi, b = res[name]
         print(
             f"{name:>22} {len(b.points):6d} {b.newton_steps:6d} "
-            f"{f'{med:.3f} [{lo:.3f}-{hi:.3f}]':>28} {med / t_hb:11.2f}"
+            f"{1e3 * med / max(b.newton_steps, 1):7.2f} "
+            f"{f'{med:.3f} [{lo:.3f}-{hi:.3f}]':>28} {med / t_hb:12.2f}"
         )
     print()
     print("special points (all), against the 1024-step reference:")
@@ -179,7 +183,7 @@ def main():
     )
     if args.profile or t_hb > equal:
         print()
-        print(f"profile of the HB branch (H = {H}), by internal time:")
+        print(f"profile of the HB branch (H = {H}), by cumulative and by internal time:")
         print(profile(model, best))
     return 0
 
