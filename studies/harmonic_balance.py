@@ -142,7 +142,7 @@ def classic_curve(zeta, Fm, Fah, b=1.0, amplitudes=None):
 
     out = []
     for X in np.geomspace(1e-3, 6.0, 4000) if amplitudes is None else amplitudes:
-        xm = brentq(lambda m, X=X: dead_zone_coefficients(m, X, b)[0] - Fm, -50.0, 50.0, xtol=1e-14)
+        xm = brentq(lambda m, X=X: dead_zone_coefficients(m, X, b)[0] - Fm, -50.0, 50.0, xtol=1e-12)
         N1 = dead_zone_coefficients(xm, X, b)[1] / X
         for s in np.roots([X**2 - Fah**2, X**2 * (4 * zeta**2 - 2 * N1), X**2 * N1**2]):
             if abs(s.imag) < 1e-12 and s.real > 0:
@@ -310,25 +310,23 @@ def draw_response(ax, branch, colour, label, lw=1.4, what="dte"):
 
 
 def response_figure(model_name, hb, H, shoot, bf, extra=(), title=""):
-    """HB, shooting and the brute-force sweep on one frequency-response figure (the DTE maximum)."""
+    """HB, shooting and the brute-force sweep on one frequency-response figure (the DTE at t = kT)."""
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for d, m in (("up", "^"), ("down", "v")):
         pts = bf.branch(d)
         v = [q.value for q in pts for _ in q.dte]
-        y = [float(np.max(q.dte)) for q in pts for _ in q.dte]
+        y = [float(val) for q in pts for val in q.dte]
         ax.plot(v, y, m, ms=2.5, color="0.6", alpha=0.7, zorder=0)
-    ax.plot(
-        [], [], "^", ms=3, color="0.6", label="brute-force sweep up/down: largest DTE at t = kT"
-    )
+    ax.plot([], [], "^", ms=3, color="0.6", label="brute-force sweep up/down (DTE at t = kT)")
     draw_response(ax, shoot, "k", "shooting, 1024 RK4 steps (solid stable, dashed unstable)", 2.6)
     draw_response(ax, hb, "C1", f"harmonic balance, H = {H}", 1.2)
     for v, y, style, label in extra:
         ax.plot(v, y, style, lw=1.0, label=label)
     labels = [((s.value, s.dte[0]), f"{s.type} {s.value:.5f}") for s in hb.special_points]
     ax.set_xlabel("Omega")
-    ax.set_ylabel("DTE at t = kT (thin: its max over the period)")
+    ax.set_ylabel("DTE at t = kT")
     ax.set_title(title or f"{model_name}: period-1 frequency response", fontsize=10)
     ax.legend(loc="best", fontsize=7)
     tidy(fig)
@@ -346,7 +344,7 @@ def main():
         "gearctl's multi-harmonic balance (`HarmonicBalance`: the states' Fourier coefficients over the "
         "period, the residual by alternating frequency-time on the exact dead zone, the exact Jacobian "
         "through the DFT matrices, continued by the same pseudo-arclength continuation as shooting, "
-        "stability by Hill's method) against shooting on the same exact model (1024 event-split RK4 "
+        "stability from the engine's monodromy of the HB orbit or by Hill's method) against shooting on the same exact model (1024 event-split RK4 "
         "steps per period: special points exact to ~1e-9, `continuation.md`) and gearctl's brute-force "
         "sweep. `--quick` (CI) uses fewer harmonics and coarser sweeps; the numbers below are from "
         + ("the quick run." if quick else "the full run."),
@@ -359,7 +357,7 @@ def main():
     t_ref = time.perf_counter() - t0
 
     # -- 1. error and cost against H -------------------------------------------------------------
-    Hs = (1, 2, 4, 8, 16) if quick else (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64)
+    Hs = (1, 2, 4, 8, 12, 16) if quick else (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64)
     orbit_at = (1.45, 2.2) if quick else (0.7, 1.45, 2.2)
     ref_orbits = {om: find_orbit(wang, {"Omega": om}, method=ref_method) for om in orbit_at}
     rows, conv = [], []
@@ -453,7 +451,7 @@ def main():
             for i, om in enumerate(orbit_at)
             for j, st in enumerate(("x", "v"))
         )
-        + "; special points "
+        + "; special points (erratic: a located value's error does not fall monotonically) "
         + ", ".join(
             f"{s.type} {s.value:.4f}: {o:.2f}" for s, o in zip(ref.special_points, order_sp)
         )
@@ -642,7 +640,7 @@ def main():
     alias_rows = []
     for om in (2.0, 1.2, 0.9):
         z0 = df[np.argmin(np.abs(df[:, 0] - om)), 1:]
-        z = fsolve(lambda z, om=om: one_term_residual(z, om, **q), z0, xtol=1e-14)
+        z = fsolve(lambda z, om=om: one_term_residual(z, om, **q), z0, xtol=1e-12)
         row = [om, f"{z[0] + abs(z[1]):.8f}"]
         for ov in (8, 32, 128):
             o = find_orbit(
@@ -716,11 +714,19 @@ def main():
         + (", ".join(f"{s.value:.5f}" for s in lp_h1) or f"none (its branch ends: {h1.end_reason})")
         + "; shooting "
         + ", ".join(f"{s.value:.5f}" for s in lp_ref)
-        + ". Period doublings at H = 1 (Hill's method on the one-term orbit): "
+        + ". Period doublings at H = 1 (the engine's monodromy along the one-term orbit): "
         + (", ".join(f"{s.value:.5f}" for s in pd_h1) or "none")
         + "; shooting "
         + ", ".join(f"{s.value:.5f}" for s in pd_ref)
-        + ".",
+        + ". Where it is good: far above the resonance, where the teeth barely separate (x_min close "
+        "to b), the one-term maximum is within 1e-4 of the exact orbit's, and even the PD points, "
+        "from the exact monodromy along the one-term orbit, are within 1e-3. Where it is wrong: as "
+        "the separation deepens towards the primary resonance the error grows to a few percent "
+        "(the kink's higher harmonics carry the impacts), the folds that bound the jump region are "
+        "off by 0.01 to 0.04 in Omega, the one-term branch of gearctl's continuation does not even "
+        "reach them, and no one-term ansatz of period T can describe the period-2 and chaotic "
+        "responses between the PD points (a sub-harmonic orbit needs the base frequency Omega/2: "
+        "`--multiple 2`).",
         "",
         "The DTE maximum and minimum over the period (several values where the branch folds over "
         "Omega; x_min < b = 1 means the teeth separate during the period, x_min < -b a back-side "
@@ -832,7 +838,8 @@ def main():
         "orbit has many contact losses per period near the resonances; each H whose branch reaches "
         "the bound finds the three fold pairs of shooting (the jumps of the one-way sweeps), a "
         "branch that ends early ('step too small') is a failure of HB's continuation at that H, not "
-        "a property of the model.",
+        "a property of the model. Extra LP points within ~1e-4 of one another next to a fold (as "
+        "at H = 32 near 0.8538) are a zig-zag of the HB branch at the sharp turn, not new folds.",
         "",
     ]
     write(out, "harmonic_balance", "\n".join(lines))
