@@ -92,9 +92,35 @@ def profile(model, method, lines=18):
     pr.disable()
     s = io.StringIO()
     st = pstats.Stats(pr, stream=s)
+    total = max(st.total_tt, 1e-12)
+    shares = {}
+    for (path, _, func), (_, _, _, cum, _) in st.stats.items():
+        for label, (end, name) in SHARES.items():
+            if path.endswith(end) and func == name:
+                shares[label] = max(shares.get(label, 0.0), cum)
+    s.write(
+        "where the time goes (cumulative, of "
+        f"{total:.2f} s): "
+        + ", ".join(f"{lb} {100 * shares[lb] / total:.0f} %" for lb in SHARES if lb in shares)
+        + "\n"
+    )
     st.sort_stats("cumulative").print_stats(lines)
     st.sort_stats("tottime").print_stats(lines)
     return s.getvalue()
+
+
+SHARES = {
+    "corrector Newton (residuals, AFT Jacobians, bordered solves)": (
+        "bifurcation/problem.py",
+        "correct",
+    ),
+    "AFT residuals": ("orbits/harmonic.py", "residual"),
+    "AFT Jacobians": ("orbits/harmonic.py", "jacobian"),
+    "compiled field on the grid": ("engine/codegen.py", "__call__"),
+    "multipliers by the engine's monodromy": ("orbits/harmonic.py", "engine_sensitivities"),
+    "special-point detection and location": ("bifurcation/detection.py", "_detect"),
+}
+"""The profile's summary: label -> (file suffix, function) whose cumulative time is reported."""
 
 
 def main():
