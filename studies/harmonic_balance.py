@@ -8,7 +8,7 @@ Vibration Problems*, ch. 2-4); the reference is shooting on the same exact model
 event-split RK4 steps per period, whose special points are exact to ~1e-9 (``continuation.md``).
 The one-harmonic answer is computed here independently of gearctl, in closed form: the
 describing function of the dead zone (Kahraman & Singh 1990, J. Sound Vib. 142; the one-term
-balance of REFERENCE.md), with and without the stiffness fluctuation's coupling terms.
+balance of Kahraman & Singh 1990), with and without the stiffness fluctuation's coupling terms.
 """
 
 import sys
@@ -40,7 +40,7 @@ def dead_zone_coefficients(xm, X, b=1.0):
     and :math:`\theta_2 = \arccos((b + x_m)/X)` (back-side contact for :math:`|\theta - \pi| <
     \theta_2`), each clipped to :math:`[0, \pi]`,
     :math:`F_0 = [(x_m - b)\theta_1 + X\sin\theta_1 + (x_m + b)\theta_2 - X\sin\theta_2]/\pi`
-    (REFERENCE.md, after Kahraman & Singh 1990, eq. 12) and
+    (Kahraman & Singh 1990, eq. 12) and
     :math:`A_k = \tfrac{2}{\pi}\int_0^\pi f\cos k\theta\,d\theta` in closed form; the describing
     function is :math:`N_1 = A_1/X`.
 
@@ -89,7 +89,7 @@ def one_term_residual(z, Omega, zeta, eps, Fm, Fah, b=1.0, coupled=True):
     :math:`F_0 + \tfrac{\varepsilon}{2} A_1\cos\varphi = F_m` and
     :math:`X(2i\zeta\Omega - \Omega^2) + A_1 + \varepsilon(F_0 e^{-i\varphi} + \tfrac{A_2}{2} e^{i\varphi}) = F_a e^{-i\varphi}`;
     ``coupled=False`` drops the :math:`\varepsilon` terms: the classic describing-function answer
-    :math:`F_0 = F_m`, :math:`X^2[(N_1 - \Omega^2)^2 + (2\zeta\Omega)^2] = F_a^2` (REFERENCE.md).
+    :math:`F_0 = F_m`, :math:`X^2[(N_1 - \Omega^2)^2 + (2\zeta\Omega)^2] = F_a^2` (Kahraman & Singh 1990).
 
     Parameters
     ----------
@@ -680,7 +680,7 @@ def main():
         "",
         "The one-term balance x = x_m + X cos(Omega t + phi) of wang2017's equation, written here in "
         "closed form and continued by our own small pseudo-arclength loop (independent of gearctl; "
-        f"{t_df:.2f} s): the dead zone's describing function F0, N1 = A1/X (REFERENCE.md, after Kahraman "
+        f"{t_df:.2f} s): the dead zone's describing function F0, N1 = A1/X (after Kahraman "
         "& Singh 1990) with the stiffness fluctuation's coupling terms eps A1/2 cos(phi) in the mean "
         "and eps (F0 e^-i phi + A2/2 e^i phi) in the first harmonic; without them (eps dropped) it is "
         "the classic describing-function curve X^2[(N1 - Omega^2)^2 + (2 zeta Omega)^2] = (Fah Omega^2)^2, "

@@ -57,7 +57,7 @@ def main():
     rows = [
         (
             "contact ratio eps_alpha",
-            "1.7330 (hand, REFERENCE)",
+            "1.7330 (by hand, ISO 21771 eq. for eps_alpha)",
             f(iso.contact_ratio, 6),
             f(pem.contact_ratio, 6),
         ),
