@@ -339,6 +339,64 @@ def synthesis(H: int, theta: np.ndarray) -> np.ndarray:
     return E
 
 
+@lru_cache(maxsize=64)
+def product_gather(H: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    r"""Where the block :math:`P\,\mathrm{diag}(a)\,E` takes the Fourier coefficients of :math:`a`.
+
+    With :math:`\alpha_q = \frac1N\sum_j a_j\cos q\theta_j`, :math:`\beta_q =
+    \frac1N\sum_j a_j\sin q\theta_j` (:math:`q = 0..2H`) stacked as
+    :math:`v = (\alpha_0..\alpha_{2H}, \beta_0..\beta_{2H})`, the block (order of
+    :func:`fourier_matrices`) is ``S1 * v[I1] + S2 * v[I2]``, by the product formulas of
+    cosines and sines (e.g. row :math:`\cos k`, column :math:`\sin l`:
+    :math:`\beta_{l+k} + \beta_{l-k}`, with :math:`\beta_{-q} = -\beta_q`).
+
+    Parameters
+    ----------
+    H : int
+        The highest harmonic.
+
+    Returns
+    -------
+    I1, S1, I2, S2 : ndarray, shape (2H + 1, 2H + 1)
+        Indices into :math:`v` and signs of the two terms.
+    """
+    m = 2 * H + 1
+    I1, I2 = np.zeros((m, m), int), np.zeros((m, m), int)
+    S1, S2 = np.zeros((m, m)), np.zeros((m, m))
+
+    def alpha(q):
+        return abs(q), 1.0
+
+    def beta(q):
+        return m + abs(q), float(np.sign(q))
+
+    def kind(r):  # 0 the mean, else (harmonic, is_sine)
+        return (0, False) if r == 0 else ((r + 1) // 2, r % 2 == 0)
+
+    for c in range(m):
+        k, ks = kind(c)
+        for d in range(m):
+            l, ls = kind(d)
+            if c == 0:
+                terms = [(beta(l) if ls else alpha(l), 1.0)]
+            elif d == 0:
+                terms = [(beta(k) if ks else alpha(k), 1.0)] * 2
+            elif not ks and not ls:
+                terms = [(alpha(k - l), 1.0), (alpha(k + l), 1.0)]
+            elif not ks and ls:
+                terms = [(beta(l + k), 1.0), (beta(l - k), 1.0)]
+            elif ks and not ls:
+                terms = [(beta(k + l), 1.0), (beta(k - l), 1.0)]
+            else:
+                terms = [(alpha(k - l), 1.0), (alpha(k + l), -1.0)]
+            (i1, s1), f1 = terms[0]
+            I1[c, d], S1[c, d] = i1, s1 * f1
+            if len(terms) > 1:
+                (i2, s2), f2 = terms[1]
+                I2[c, d], S2[c, d] = i2, s2 * f2
+    return I1, S1, I2, S2
+
+
 class HarmonicBalanceProblem(Discretisation):
     r"""Harmonic balance by AFT: unknowns the scaled Fourier coefficients, residual
     :math:`\omega D C - \mathcal F[f(t_j, \mathcal F^{-1}C)]` (see :mod:`gearctl.orbits.harmonic`).
@@ -385,6 +443,10 @@ class HarmonicBalanceProblem(Discretisation):
         self._last = {}
         # the orbit's fine grid in phase (fixed: t = theta / omega moves with T(p))
         self._DI = np.kron(self.D, np.eye(self.n))
+        theta = 2 * np.pi * np.arange(self.N) / self.N
+        q = np.arange(2 * self.H + 1)
+        self._Q = np.vstack([np.cos(np.outer(q, theta)), np.sin(np.outer(q, theta))]) / self.N
+        self._gather = product_gather(self.H)
         self._E_orbit = synthesis(self.H, 2 * np.pi * np.arange(4 * self.N + 1) / (4 * self.N))
 
     def period(self, p: np.ndarray) -> float:
@@ -514,11 +576,19 @@ class HarmonicBalanceProblem(Discretisation):
         return self.omega(p) * (self.D @ self._plain(w)) - self.P @ F
 
     def _jacobian_plain(self, p, A):
-        r""":math:`\omega D\otimes I - (P\otimes I)\,\mathrm{blockdiag}(A_j)\,(E\otimes I)`, harmonic-major."""
-        n, n_c, N = self.n, self.n_c, self.N
-        # one product: J[c, i, d, m] = -sum_j P[c, j] A[j, i, m] E[j, d]
-        G = A[:, :, None, :] * self.E[:, None, :, None]  # (N, n, n_c, n)
-        J = -(self.P @ G.reshape(N, -1)).reshape(n_c * n, n_c * n)
+        r""":math:`\omega D\otimes I - (P\otimes I)\,\mathrm{blockdiag}(A_j)\,(E\otimes I)`, harmonic-major.
+
+        Each block :math:`P\,\mathrm{diag}(a)\,E` is the Toeplitz-plus-Hankel matrix of the
+        discrete Fourier coefficients of :math:`a_j` at the frequencies :math:`0..2H`
+        (:math:`\cos k\theta\cos l\theta = \frac12[\cos(k-l)\theta + \cos(k+l)\theta]`
+        and alike, exact on the grid): one projection of all :math:`n^2` entries of the
+        :math:`A_j`, then a gather (:func:`product_gather`), instead of a product with the
+        :math:`N\times(2H+1)` synthesis per entry."""
+        n, n_c = self.n, self.n_c
+        v = self._Q @ A.reshape(self.N, n * n)  # (2 (2H + 1), n^2): alpha_q, beta_q
+        I1, S1, I2, S2 = self._gather
+        G = S1[:, :, None] * v[I1] + S2[:, :, None] * v[I2]  # (n_c, n_c, n^2): [c, d, (i, m)]
+        J = -G.reshape(n_c, n_c, n, n).transpose(0, 2, 1, 3).reshape(n_c * n, n_c * n)
         J += self.omega(p) * self._DI
         return J
 
