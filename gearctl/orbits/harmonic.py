@@ -268,7 +268,10 @@ def _point_functions(model):
 @lru_cache(maxsize=64)
 def _grid_functions(model, N):
     """:func:`_point_functions` mapped over ``N`` grid columns."""
-    return tuple(F.map(N) for F in _point_functions(model))
+    # the parameters and inputs shared by all columns (not repeated: no copies per call)
+    return tuple(
+        F.map(N, [False, False, True, True], [False] * F.n_out()) for F in _point_functions(model)
+    )
 
 
 @lru_cache(maxsize=64)
@@ -443,6 +446,7 @@ class HarmonicBalanceProblem(Discretisation):
         self._last = {}
         # the orbit's fine grid in phase (fixed: t = theta / omega moves with T(p))
         self._DI = np.kron(self.D, np.eye(self.n))
+        self._j = np.arange(self.N)
         theta = 2 * np.pi * np.arange(self.N) / self.N
         q = np.arange(2 * self.H + 1)
         self._Q = np.vstack([np.cos(np.outer(q, theta)), np.sin(np.outer(q, theta))]) / self.N
@@ -524,7 +528,7 @@ class HarmonicBalanceProblem(Discretisation):
         ndarray, shape (N,)
             The times.
         """
-        return self.period(p) * np.arange(self.N) / self.N
+        return self.period(p) * self._j / self.N
 
     def omega(self, p: np.ndarray) -> float:
         r"""The fundamental :math:`\omega = 2\pi/(nT)`.
@@ -552,9 +556,10 @@ class HarmonicBalanceProblem(Discretisation):
             np.asarray(p, float).tobytes(),
             np.asarray(u, float).tobytes(),
         )
-        hit = self._last.get(kind)
-        if hit is not None and hit[0] == key:
-            return hit[1]
+        for k in range(kind, 3):  # a fuller evaluation at the same point serves too
+            hit = self._last.get(k)
+            if hit is not None and hit[0][1:] == key[1:]:
+                return hit[1][: kind + 1] if kind < 2 else hit[1]
         t = self.grid_times(p)
         X = self.E @ self._plain(w)  # N x n
         fn = (self._f, self._fA, self._all)[kind]
