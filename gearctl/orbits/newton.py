@@ -21,7 +21,6 @@ Bifurcation Theory*), :math:`r(w, \lambda) = 0`, :math:`c \cdot (w, \lambda) = \
 """
 
 import math
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -241,14 +240,22 @@ class Factors:
         else:
             if not np.all(np.isfinite(A)):
                 raise RuntimeError("non-finite Jacobian")
-            with (
-                warnings.catch_warnings()
-            ):  # an exactly singular matrix is reported below, as an error
-                warnings.simplefilter("ignore", sla.LinAlgWarning)
-                lu, piv = sla.lu_factor(A, check_finite=False)
-            if not np.all(np.abs(np.diag(lu)) > 0):
+            # LAPACK's getrf/getrs directly (what lu_factor/lu_solve call, without their
+            # argument checks: a tenth of a millisecond per call, at every Newton step); an
+            # exactly singular matrix (info > 0) is reported below, as an error
+            A = np.asarray(A, float)
+            getrf, getrs = sla.get_lapack_funcs(("getrf", "getrs"), (A,))
+            lu, piv, info = getrf(A, overwrite_a=False)
+            if info < 0 or not np.all(np.abs(np.diag(lu)) > 0):
                 raise RuntimeError("singular bordered Jacobian")
-            self.solve = lambda b: sla.lu_solve((lu, piv), b, check_finite=False)
+
+            def solve(b):
+                x, info = getrs(lu, piv, np.asarray(b, float))
+                if info != 0:
+                    raise ValueError(f"illegal value in argument {-info} of getrs")
+                return x
+
+            self.solve = solve
 
 
 class BorderedSystem:
@@ -374,9 +381,8 @@ class BorderedSystem:
         ndarray
             :math:`(r(w, \\lambda), c \\cdot z - \text{target})`.
         """
-        return np.r_[
-            self.disc.residual(z[:-1], self.params(z[-1]), self.u), self.c @ z - self.target
-        ]
+        r = self.disc.residual(z[:-1], self.params(z[-1]), self.u)
+        return np.concatenate((r, [self.c @ z - self.target]))
 
     def newton_step(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         r"""The residual and the (chord) Newton correction at ``z``.
