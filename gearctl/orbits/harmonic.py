@@ -248,13 +248,12 @@ class HarmonicBalance:
 
 @lru_cache(maxsize=32)
 def _point_functions(model):
-    """The model's field with its derivatives at one point, compiled to C once per model
-    (:func:`gearctl.engine.codegen.compiled`; CasADi's virtual machine without a compiler):
+    """The model's field with its derivatives at one point (symbolic):
     ``hb_rhs -> f``, ``hb_rhs_jac -> (f, f_x)``, ``hb_all -> (f, f_x, f_p, f_u, f_t)``."""
     s = model.symbolic
     args, f = [s.t, s.state, s.param, s.input], s.rhs_expr
     fx = ca.jacobian(f, s.state)
-    return compiled(
+    return (
         ca.Function("hb_rhs", args, [f]),
         ca.Function("hb_rhs_jac", args, [f, fx]),
         ca.Function(
@@ -267,10 +266,17 @@ def _point_functions(model):
 
 @lru_cache(maxsize=64)
 def _grid_functions(model, N):
-    """:func:`_point_functions` mapped over ``N`` grid columns."""
-    # the parameters and inputs shared by all columns (not repeated: no copies per call)
-    return tuple(
-        F.map(N, [False, False, True, True], [False] * F.n_out()) for F in _point_functions(model)
+    """:func:`_point_functions` mapped over ``N`` grid columns, the maps compiled to C
+    (:func:`gearctl.engine.codegen.compiled`, kept on disk; CasADi's virtual machine without a
+    compiler). The loop over the grid is in the generated code: a map of a compiled
+    single-point Function calls it through CasADi once per column, 6 times slower on
+    ``wang2017``'s 264 points (74 against 11 us). The parameters and inputs are shared by all
+    columns (not repeated: no copies per call)."""
+    return compiled(
+        *(
+            F.map(N, [False, False, True, True], [False] * F.n_out())
+            for F in _point_functions(model)
+        )
     )
 
 
