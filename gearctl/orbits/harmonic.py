@@ -159,7 +159,8 @@ class HarmonicBalance:
         Raise :math:`H` (by :data:`GROWTH`) while the relative time-domain residual
         (:meth:`HarmonicBalanceProblem.time_residual`) exceeds this tolerance. On the dead
         zone that residual falls only like :math:`1/H`: 1e-2 takes ``wang2017``'s branch to
-        H = 80 (95 s for Omega 2.5 to 0.5 against 2 s at a fixed H = 14).
+        H = 80, about 50 times the cost of the branch at a fixed H = 14 (measured before the
+        grid maps were compiled: 95 s against 2 s for Omega 2.5 to 0.5).
     max_harmonics : int
         The largest :math:`H` (of the excitation frequency) the adaptive option may reach.
     hill : {"symmetry", "centre"}
