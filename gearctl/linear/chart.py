@@ -60,6 +60,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from gearctl import limits
+from gearctl._blas import single_threaded
 from gearctl.errors import InputError
 from gearctl.linear.fourier import (
     HARMONICS,
@@ -70,7 +71,6 @@ from gearctl.linear.fourier import (
     is_affine,
     linear_state,
     positive_stiffness_range,
-    small_matrices,
     system_matrix,
 )
 from gearctl.linear.multipliers import floquet_exponents, monodromy
@@ -202,7 +202,7 @@ def _classify(sign_T, sign_2T, mean_trace):
     return (sign_T < 0) | (sign_2T < 0) | (mean_trace > 1e-12)
 
 
-@small_matrices
+@single_threaded
 def fluctuation_borders(
     model: Any,
     param2: str,
@@ -337,7 +337,7 @@ def _affine_column(model, p, x_ref, i2, s_a, N, K):
     return roots, signs, trace
 
 
-@small_matrices
+@single_threaded
 def _check_work(method, N, K, steps, cells):
     """Refuse a chart beyond the limits of :mod:`gearctl.limits`, before any computation."""
     limits.check("chart_cells", "values2", cells, "len(values) x len(values2)")

@@ -20,8 +20,6 @@ of :math:`\dot x = A x + f` satisfies
 (Zajíček & Dupal 2017; Hill's method, Lazarus & Thomas 2010).
 """
 
-import functools
-from collections.abc import Callable
 from functools import lru_cache
 from typing import Any
 
@@ -34,33 +32,6 @@ HARMONICS = 20
 """Default number N of harmonics of the stability charts."""
 SAMPLES = 256
 """Default time samples per period of the Fourier transform of :math:`A(t)`."""
-
-
-def small_matrices(func: Callable) -> Callable:
-    """Run ``func`` with single-threaded BLAS.
-
-    The batches of small matrices of the linear analysis gain nothing from BLAS threads,
-    which on a loaded machine make NumPy's ``eig`` 15-35x slower (measured on 2 shared cores).
-
-    Parameters
-    ----------
-    func : callable
-        The function to wrap.
-
-    Returns
-    -------
-    callable
-        ``func`` under ``threadpoolctl.threadpool_limits(1, "blas")``.
-    """
-
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        from threadpoolctl import threadpool_limits
-
-        with threadpool_limits(1, user_api="blas"):
-            return func(*args, **kwargs)
-
-    return wrapper
 
 
 def check_harmonics(N: Any) -> int:

@@ -22,6 +22,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from gearctl import limits
+from gearctl._blas import single_threaded
 from gearctl.errors import InputError
 from gearctl.linear.fourier import (
     HARMONICS,
@@ -29,7 +30,6 @@ from gearctl.linear.fourier import (
     check_harmonics,
     fourier_form,
     linear_state,
-    small_matrices,
     system_matrix,
 )
 from gearctl.results import ComplexArray, Result
@@ -156,7 +156,7 @@ class SteadyState(Result):
         return replace(out, y_range=tuple(out.y_range), states=tuple(out.states))
 
 
-@small_matrices
+@single_threaded
 def steady_state(
     model: Any,
     params: dict | None = None,

@@ -85,9 +85,7 @@ zeros), so :func:`~gearctl.orbits.find_orbit` and the continuation's refit path 
 
 from __future__ import annotations
 
-import functools
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, ClassVar
@@ -95,44 +93,11 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
+from gearctl._blas import single_threaded
 from gearctl._validate import whole
 from gearctl.engine.codegen import buffered, compiled
 from gearctl.errors import InputError
 from gearctl.orbits.protocol import Discretisation, Trajectory, along_times
-
-
-@lru_cache(maxsize=1)
-def _controller():
-    from threadpoolctl import ThreadpoolController
-
-    return ThreadpoolController()
-
-
-def single_threaded(func: Callable) -> Callable:
-    """Run ``func`` with single-threaded BLAS.
-
-    The dense matrices of harmonic balance (a few hundred rows) gain nothing from BLAS threads,
-    which on a loaded machine make NumPy's ``eig`` and ``solve`` ten times slower (measured on
-    2 shared cores; as :func:`gearctl.linear.fourier.small_matrices`).
-
-    Parameters
-    ----------
-    func : callable
-        The function to wrap.
-
-    Returns
-    -------
-    callable
-        ``func`` under a BLAS thread limit of 1.
-    """
-
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        with _controller().limit(limits=1, user_api="blas"):
-            return func(*args, **kwargs)
-
-    return wrapper
-
 
 GROWTH = 1.5
 """Factor by which an adaptive refit raises the number of harmonics."""
