@@ -19,7 +19,11 @@ Brent's method (Brent 1973, *Algorithms for Minimization without Derivatives*, C
 :math:`s_b = \langle t_a, z_b - z_a\rangle`, each trial a corrector solve on the hyperplane
 :math:`\langle t_a, z - z_a\rangle = s`, until the parameter is known to ``locate_tol``
 (:math:`|d\lambda/ds| \le 1`). A corrector failure ends the search: the point keeps the
-bracket reached and is only bracketed.
+bracket reached and is only bracketed. So does a jump: when the bracket has shrunk by
+:data:`JUMP_SHRINK` and the test is still at least :data:`JUMP_SIZE` of its size at the ends
+of the step on both sides, the test function changes sign by a jump, not through zero (a
+discretisation whose equations are only piecewise smooth, such as harmonic balance's sampled
+dead zone, turns at a corner), and halving further would only place the corner more finely.
 """
 
 import logging
@@ -77,8 +81,26 @@ def _detect(prob, a, b, index):
     return found
 
 
+JUMP_SHRINK = 1e-6
+"""A bracket this much smaller than the step, with the test still large at both ends, is a jump."""
+
+JUMP_SIZE = 1e-2
+"""What "large" means: this fraction of the smaller of the test's sizes at the step's ends."""
+
+
 class _Bracketed(Exception):
-    """A corrector failure during a location: the point stays bracketed."""
+    """A corrector failure during a location, or a jump: the point stays bracketed."""
+
+
+def _jumps(seen, type_, width, size):
+    """Whether the smallest sign-change bracket in ``seen`` is a jump of test ``type_``."""
+    s = sorted(seen)
+    f = [seen[v].tests[type_] for v in s]
+    k = min(
+        (i for i in range(len(s) - 1) if f[i] * f[i + 1] <= 0),
+        key=lambda i: s[i + 1] - s[i],
+    )
+    return s[k + 1] - s[k] <= JUMP_SHRINK * width and min(abs(f[k]), abs(f[k + 1])) >= size
 
 
 def _final_bracket(prob, a, b, type_):
@@ -87,6 +109,8 @@ def _final_bracket(prob, a, b, type_):
 
     c = prob.weights(a.z.size) * a.t
     seen = {0.0: a, float(c @ (b.z - a.z)): b}
+    width = max(seen)
+    size = JUMP_SIZE * min(abs(a.tests[type_]), abs(b.tests[type_]))
 
     def test(s):
         if s not in seen:
@@ -94,13 +118,16 @@ def _final_bracket(prob, a, b, type_):
             if not ok:
                 raise _Bracketed
             seen[s] = prob.evaluate(z, a.t)
+            if _jumps(seen, type_, width, size):
+                logger.debug("%s location: the test function jumps; the point stays bracketed", type_)
+                raise _Bracketed
         return seen[s].tests[type_]
 
     try:
         brentq(
             test,
             0.0,
-            max(seen),
+            width,
             xtol=prob.opts.locate_tol,
             rtol=4 * np.finfo(float).eps,
             maxiter=100,

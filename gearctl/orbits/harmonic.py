@@ -218,14 +218,15 @@ def _point_functions(model):
     ``hb_rhs -> f``, ``hb_rhs_jac -> (f, f_x)``, ``hb_all -> (f, f_x, f_p, f_u, f_t)``."""
     s = model.symbolic
     args, f = [s.t, s.state, s.param, s.input], s.rhs_expr
-    fx = ca.jacobian(f, s.state)
+    fx = ca.densify(ca.jacobian(f, s.state))  # dense: the results need no scatter per call
     return (
         ca.Function("hb_rhs", args, [f]),
         ca.Function("hb_rhs_jac", args, [f, fx]),
         ca.Function(
             "hb_all",
             args,
-            [f, fx, ca.jacobian(f, s.param), ca.jacobian(f, s.input), ca.jacobian(f, s.t)],
+            [f, fx]
+            + [ca.densify(ca.jacobian(f, v)) for v in (s.param, s.input, s.t)],
         ),
     )
 
@@ -372,6 +373,38 @@ def product_gather(H: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
     return I1, S1, I2, S2
 
 
+@lru_cache(maxsize=64)
+def jacobian_gather(H: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    r""":func:`product_gather` for ``n`` states, straight into the Jacobian's harmonic-major layout.
+
+    Entry :math:`(c n + i, d n + m)` of :math:`(P\otimes I)\,\mathrm{blockdiag}(A_j)\,(E\otimes I)`
+    is ``S1 * v[I1] + S2 * v[I2]`` with ``v`` the flattened :math:`(2(2H + 1), n^2)` Fourier
+    coefficients of the entries :math:`A_{j,im}` (row :math:`q`, column :math:`in + m`).
+
+    Parameters
+    ----------
+    H : int
+        The highest harmonic.
+    n : int
+        The number of states.
+
+    Returns
+    -------
+    I1, S1, I2, S2 : ndarray, shape (n (2H + 1), n (2H + 1))
+        Flat indices into ``v`` and the signs of the two terms.
+    """
+    I1, S1, I2, S2 = product_gather(H)
+    m = 2 * H + 1
+    entry = (np.arange(n)[:, None] * n + np.arange(n)[None, :])[None, :, None, :]  # [., i, ., m]
+
+    def spread(I, S):
+        flat = I[:, None, :, None] * n * n + entry  # [c, i, d, m]
+        sign = np.broadcast_to(S[:, None, :, None], flat.shape)
+        return flat.reshape(m * n, m * n), np.ascontiguousarray(sign.reshape(m * n, m * n))
+
+    return (*spread(I1, S1), *spread(I2, S2))
+
+
 class HarmonicBalanceProblem(Discretisation):
     r"""Harmonic balance by AFT: unknowns the scaled Fourier coefficients, residual
     :math:`\omega D C - \mathcal F[f(t_j, \mathcal F^{-1}C)]` (see :mod:`gearctl.orbits.harmonic`).
@@ -418,18 +451,27 @@ class HarmonicBalanceProblem(Discretisation):
         self._last = {}
         # the orbit's fine grid in phase (fixed: t = theta / omega moves with T(p))
         self._DI = np.kron(self.D, np.eye(self.n))
-        self._j = np.arange(self.N)
-        theta = 2 * np.pi * np.arange(self.N) / self.N
+        self._phase = np.arange(self.N) / self.N  # t_j / (nT)
+        theta = 2 * np.pi * self._phase
         q = np.arange(2 * self.H + 1)
         self._Q = np.vstack([np.cos(np.outer(q, theta)), np.sin(np.outer(q, theta))]) / self.N
-        self._gather = product_gather(self.H)
+        self._gather = jacobian_gather(self.H, self.n)
+        # the same in the scaled unknowns: J_scaled = s_r J_rc / s_c, folded into the signs
+        ratio = self.scale[:, None] / self.scale[None, :]
+        I1, S1, I2, S2 = self._gather
+        self._gather_scaled = I1, S1 * ratio, I2, S2 * ratio
+        self._DI_scaled = self._DI * ratio
         self._E_orbit = synthesis(self.H, 2 * np.pi * np.arange(4 * self.N + 1) / (4 * self.N))
 
     def period(self, p: np.ndarray) -> float:
+        return self._remembered("period", p, lambda: self.multiple * self.model.excitation_period(p))
+
+    def _remembered(self, name, p, compute):
+        """``compute()``, remembered for the last ``p`` under ``name``."""
         key = np.asarray(p, float).tobytes()
-        hit = self._last.get("period")
+        hit = self._last.get(name)
         if hit is None or hit[0] != key:
-            hit = self._last["period"] = key, self.multiple * self.model.excitation_period(p)
+            hit = self._last[name] = key, compute()
         return hit[1]
 
     # -- coefficients ---------------------------------------------------------------
@@ -500,7 +542,7 @@ class HarmonicBalanceProblem(Discretisation):
         ndarray, shape (N,)
             The times.
         """
-        return self.period(p) * self._j / self.N
+        return self.period(p) * self._phase
 
     def omega(self, p: np.ndarray) -> float:
         r"""The fundamental :math:`\omega = 2\pi/(nT)`.
@@ -561,12 +603,14 @@ class HarmonicBalanceProblem(Discretisation):
         and alike, exact on the grid): one projection of all :math:`n^2` entries of the
         :math:`A_j`, then a gather (:func:`product_gather`), instead of a product with the
         :math:`N\times(2H+1)` synthesis per entry."""
-        n, n_c = self.n, self.n_c
-        v = self._Q @ A.reshape(self.N, n * n)  # (2 (2H + 1), n^2): alpha_q, beta_q
-        I1, S1, I2, S2 = self._gather
-        G = S1[:, :, None] * v[I1] + S2[:, :, None] * v[I2]  # (n_c, n_c, n^2): [c, d, (i, m)]
-        J = -G.reshape(n_c, n_c, n, n).transpose(0, 2, 1, 3).reshape(n_c * n, n_c * n)
-        J += self.omega(p) * self._DI
+        return self._gathered(p, A, self._gather, self._DI)
+
+    def _gathered(self, p, A, gather, DI):
+        v = (self._Q @ A.reshape(self.N, self.n * self.n)).ravel()  # alpha_q, beta_q per entry
+        I1, S1, I2, S2 = gather  # (jacobian_gather: straight into the final layout)
+        J = self.omega(p) * DI
+        J -= S1 * v[I1]
+        J -= S2 * v[I2]
         return J
 
     def residual(self, w: np.ndarray, p: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -598,25 +642,24 @@ class HarmonicBalanceProblem(Discretisation):
     def jacobian(
         self, w: np.ndarray, p: np.ndarray, u: np.ndarray, wrt_params: bool = True
     ) -> tuple[Any, Any, Any]:
-        s = self.scale
         if not wrt_params:
             _, A = self._grid(1, w, p, u)
-            return s[:, None] * self._jacobian_plain(p, A) / s[None, :], None, None
+            return self._gathered(p, A, self._gather_scaled, self._DI_scaled), None, None
         F, A, Fp, Fu, Ft = self._grid(2, w, p, u)
-        J = s[:, None] * self._jacobian_plain(p, A) / s[None, :]
-        T = self.period(p) / self.multiple
-        dT = self._dT(p)[0].ravel()
-        omega = self.omega(p)
-        t = self.grid_times(p)
-        # d/dp of omega D C - P f(t_j(p), x_j, p, u), t_j = (j/N) n T(p)
+        J = self._gathered(p, A, self._gather_scaled, self._DI_scaled)
+        nT = self.period(p)
+        dT = self._remembered("dT", p, lambda: self._dT(p)[0].ravel())  # of the excitation period
+        # d/dp of omega D C - P f(t_j(p), x_j, p, u), with t_j = (j/N) n T(p): d t_j/dp = (j/N) n dT/dp
+        dt = (self.multiple * self._phase)[:, None, None] * dT[None, None, :]
+        Fp_total = (Fp + Ft[:, :, None] * dt).reshape(self.N, -1)
+        Fp_total = np.concatenate((Fp_total, Fu.reshape(self.N, -1)), axis=1)
+        PF = self.P @ Fp_total  # (n_c, n n_p + n n_u)
+        rows, split = self.n_c * self.n, self.n * len(p)
         DC = (self.D @ self._plain(w)).reshape(-1, 1)  # (n_c n, 1)
-        Fp_total = Fp + Ft[:, :, None] * (t / T)[:, None, None] * dT[None, None, :]
-        rows = self.n_c * self.n
-        Jp = -(omega / T) * DC * dT[None, :] - (self.P @ Fp_total.reshape(self.N, -1)).reshape(
-            rows, len(p)
-        )
-        Ju = -(self.P @ Fu.reshape(self.N, -1)).reshape(rows, Fu.shape[2])
-        return J, s[:, None] * Jp, s[:, None] * Ju
+        s = self.scale[:, None]
+        Jp = -(self.omega(p) * self.multiple / nT) * DC * dT[None, :]
+        Jp -= PF[:, :split].reshape(rows, -1)
+        return J, s * Jp, -s * PF[:, split:].reshape(rows, -1)
 
     @single_threaded
     def newton_step(
