@@ -119,7 +119,9 @@ def _final_bracket(prob, a, b, type_):
                 raise _Bracketed
             seen[s] = prob.evaluate(z, a.t)
             if _jumps(seen, type_, width, size):
-                logger.debug("%s location: the test function jumps; the point stays bracketed", type_)
+                logger.debug(
+                    "%s location: the test function jumps; the point stays bracketed", type_
+                )
                 raise _Bracketed
         return seen[s].tests[type_]
 

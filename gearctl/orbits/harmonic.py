@@ -225,8 +225,7 @@ def _point_functions(model):
         ca.Function(
             "hb_all",
             args,
-            [f, fx]
-            + [ca.densify(ca.jacobian(f, v)) for v in (s.param, s.input, s.t)],
+            [f, fx] + [ca.densify(ca.jacobian(f, v)) for v in (s.param, s.input, s.t)],
         ),
     )
 
@@ -464,7 +463,9 @@ class HarmonicBalanceProblem(Discretisation):
         self._E_orbit = synthesis(self.H, 2 * np.pi * np.arange(4 * self.N + 1) / (4 * self.N))
 
     def period(self, p: np.ndarray) -> float:
-        return self._remembered("period", p, lambda: self.multiple * self.model.excitation_period(p))
+        return self._remembered(
+            "period", p, lambda: self.multiple * self.model.excitation_period(p)
+        )
 
     def _remembered(self, name, p, compute):
         """``compute()``, remembered for the last ``p`` under ``name``."""
