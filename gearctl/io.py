@@ -182,6 +182,7 @@ RESULT_MODULES = {
     "branch": "gearctl.bifurcation",
     "curves": "gearctl.bifurcation",
     "sweep": "gearctl.sweeps",
+    "basins": "gearctl.global_dynamics.results",
     "control": "gearctl.feedback.result",
     "gains": "gearctl.feedback.result",
     "report": "gearctl.report",

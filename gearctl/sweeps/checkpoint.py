@@ -43,8 +43,11 @@ Key = tuple[str, int, int]
 _RECORD = ("chain", "start", "index", "value", "states", "poincare", "rms", "period", "message")
 
 
-def _read(path: Path) -> tuple[dict | None, list[tuple[int, str, dict]]]:
-    """The header and the record lines ``(line number, text, record)`` of a checkpoint file.
+def _read(
+    path: Path, tag: str = "sweep", fields: tuple[str, ...] = _RECORD
+) -> tuple[dict | None, list[tuple[int, str, dict]]]:
+    """The header (under ``tag``) and the record lines ``(line number, text, record)`` of a checkpoint
+    file, each record holding ``fields``.
 
     The last line is dropped when it is not valid JSON (cut by an interruption); any other line
     that is not a record is refused."""
@@ -64,16 +67,16 @@ def _read(path: Path) -> tuple[dict | None, list[tuple[int, str, dict]]]:
             ) from None
     if not parsed:
         return None, []
-    head = parsed[0][2].get("sweep") if isinstance(parsed[0][2], dict) else None
+    head = parsed[0][2].get(tag) if isinstance(parsed[0][2], dict) else None
     if not isinstance(head, dict):
         raise InputError(
-            f"checkpoint: {path} line 1 is not a sweep checkpoint header; pass another checkpoint="
+            f"checkpoint: {path} line 1 is not a {tag} checkpoint header; pass another checkpoint="
         )
     records = parsed[1:]
     for n, _, r in records:
-        if not (isinstance(r, dict) and all(k in r for k in _RECORD)):
+        if not (isinstance(r, dict) and all(k in r for k in fields)):
             raise InputError(
-                f"checkpoint: {path} line {n} is not a sweep record; pass another checkpoint="
+                f"checkpoint: {path} line {n} is not a {tag} record; pass another checkpoint="
             )
     return head, records
 
@@ -95,6 +98,9 @@ def _differences(old: dict, new: dict) -> list[str]:
 
 class Checkpoint:
     """A sweep's JSON-lines checkpoint file, opened for appending and locked against a second writer.
+
+    Other runs that checkpoint finished work (basins of attraction) subclass it and set
+    :attr:`TAG` and :attr:`FIELDS` and override :meth:`decode` and :meth:`encode`.
 
     Parameters
     ----------
@@ -121,6 +127,11 @@ class Checkpoint:
         holds the file's lock; when a line is not a record.
     """
 
+    TAG = "sweep"
+    """The header's key and the name of the run in messages."""
+    FIELDS = _RECORD
+    """The keys every record line holds."""
+
     def __init__(self, path, fingerprint: dict, resume: bool = False):
         self.path = Path(path)
         self._lock = None
@@ -142,19 +153,19 @@ class Checkpoint:
         except OSError:
             fh.close()
             raise InputError(
-                f"checkpoint: another sweep is writing {self.path} in {self.path.parent} "
+                f"checkpoint: another {self.TAG} is writing {self.path} in {self.path.parent} "
                 "(its lock is held); wait for it or pass another checkpoint="
             ) from None
         self._lock = fh
 
     def _open(self, fingerprint: dict, resume: bool) -> None:
         new = {**fingerprint, "format": FORMAT}
-        head = dumps({"sweep": new})
-        new = json.loads(head)["sweep"]
-        self.points: dict[Key, SweepPoint] = {}
+        head = dumps({self.TAG: new})
+        new = json.loads(head)[self.TAG]
+        self.points: dict = {}
         lines = [head]
         if self.path.exists():
-            old, records = _read(self.path)
+            old, records = _read(self.path, self.TAG, self.FIELDS)
             if not resume and records:
                 raise InputError(
                     f"checkpoint: {self.path} holds {len(records)} finished records of another run "
@@ -163,17 +174,16 @@ class Checkpoint:
             if resume and old is not None and old != new:
                 what = ", ".join(_differences(old, new)) or "header"
                 raise InputError(
-                    f"resume: {self.path} holds a different sweep ({what} differ); "
+                    f"resume: {self.path} holds a different {self.TAG} ({what} differ); "
                     "pass another checkpoint= or resume=False"
                 )
             if resume and old is not None:
                 for n, _, r in records:
                     try:
-                        point = SweepPoint.from_dict(r)
-                        key = (str(r["chain"]), int(r["start"]), int(r["index"]))
+                        key, point = self.decode(r)
                     except (KeyError, TypeError, ValueError, IndexError):
                         raise InputError(
-                            f"checkpoint: {self.path} line {n} is not a sweep record; "
+                            f"checkpoint: {self.path} line {n} is not a {self.TAG} record; "
                             "pass another checkpoint="
                         ) from None
                     self.points[key] = point
@@ -182,18 +192,49 @@ class Checkpoint:
         tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
         os.replace(tmp, self.path)
 
-    def append(self, finished: dict[Key, SweepPoint]) -> None:
-        """Append finished points and flush them to disk.
+    def decode(self, record: dict) -> tuple:
+        """The key and the finished work of one record line (:meth:`encode` reversed).
+
+        Parameters
+        ----------
+        record : dict
+            The parsed line.
+
+        Returns
+        -------
+        tuple
+            ``((chain, start, index), SweepPoint)``.
+        """
+        point = SweepPoint.from_dict(record)
+        return (str(record["chain"]), int(record["start"]), int(record["index"])), point
+
+    def encode(self, key: tuple, value) -> dict:
+        """The record line of one finished piece of work.
+
+        Parameters
+        ----------
+        key : tuple
+            ``(chain, start, index)``.
+        value : SweepPoint
+            The point.
+
+        Returns
+        -------
+        dict
+            What is written (JSON values).
+        """
+        c, _, i = key
+        return {"chain": c, "index": i, **value.to_dict()}
+
+    def append(self, finished: dict) -> None:
+        """Append finished work and flush it to disk.
 
         Parameters
         ----------
         finished : dict
-            Points by ``(chain, start, index)``.
+            Finished work by key (points by ``(chain, start, index)``).
         """
-        text = "".join(
-            dumps({"chain": c, "index": i, **q.to_dict()}) + "\n"
-            for (c, _, i), q in finished.items()
-        )
+        text = "".join(dumps(self.encode(k, q)) + "\n" for k, q in finished.items())
         with open(self.path, "a", encoding="utf-8") as fh:
             fh.write(text)
             fh.flush()

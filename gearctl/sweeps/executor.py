@@ -77,6 +77,45 @@ def run_columns(
     return run.samples.transpose(2, 0, 1).reshape(n, C * K), run.quad.reshape(1, C * K), run.logs.T
 
 
+def run_samples(
+    eng, steps: int, X0: np.ndarray, p: np.ndarray, u: np.ndarray, periods: int, workers: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate columns over ``periods`` excitation periods without a tangent, in one engine call.
+
+    Parameters
+    ----------
+    eng : gearctl.engine.Engine
+        The model's compiled engine.
+    steps : int
+        RK4 steps per excitation period.
+    X0 : ndarray, shape (n_states, C)
+        Initial state of each column (at a period start, :math:`t = 0 \bmod T`).
+    p : ndarray, shape (n_params,)
+        The parameters, the same for every column and period.
+    u : ndarray, shape (n_inputs,)
+        The inputs (held constant).
+    periods : int
+        Excitation periods integrated.
+    workers : int
+        Threads of the engine call.
+
+    Returns
+    -------
+    X : ndarray, shape (C, periods, n_states)
+        The stroboscopic samples :math:`x(kT)`, :math:`k = 1, \dots,` ``periods`` (NaN after a
+        failure).
+    status : ndarray, shape (C,)
+        The engine's status per column (0 ok, 1 blow-up, 2 too many events in one step).
+    """
+    C = X0.shape[1]
+    P = np.broadcast_to(np.asarray(p, float), (C, len(p)))
+    U = np.broadcast_to(np.asarray(u, float), (C, len(u)))
+    run = eng.run(
+        X0.T, P, U, steps_per_period=steps, count=periods * steps, every=steps, workers=workers
+    )
+    return run.samples, run.status
+
+
 class LocalExecutor:
     """Runs rounds of columns in this process, the lanes of one engine call on threads.
 
@@ -123,6 +162,23 @@ class LocalExecutor:
         """
         return run_columns(self.engine, self.steps, X0, Pt, Pk, u, self.workers)
 
+    def samples(
+        self, X0: np.ndarray, p: np.ndarray, u: np.ndarray, periods: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Integrate columns over ``periods`` periods, no tangent (basins of attraction).
+
+        Parameters
+        ----------
+        X0, p, u, periods
+            As in :func:`run_samples`.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(X, status)`` as in :func:`run_samples`.
+        """
+        return run_samples(self.engine, self.steps, X0, p, u, periods, self.workers)
+
     def close(self) -> None:
         """Release what the executor holds (nothing locally)."""
 
@@ -144,6 +200,16 @@ def _run_task(data, steps, X0, Pt, Pk, u, workers=1):
     if key not in _WORKER_ENGINES:
         _WORKER_ENGINES[key] = Engine.deserialize(data)
     return run_columns(_WORKER_ENGINES[key], steps, X0, Pt, Pk, u, workers)
+
+
+def _samples_task(data, steps, X0, p, u, periods):
+    """:func:`run_samples` of one batch of columns on a dask worker."""
+    from gearctl.engine import Engine
+
+    key = hash(tuple(data[0]))
+    if key not in _WORKER_ENGINES:
+        _WORKER_ENGINES[key] = Engine.deserialize(data)
+    return run_samples(_WORKER_ENGINES[key], steps, X0, p, u, periods, 1)
 
 
 def _lost(exc: BaseException) -> NumericalError:
@@ -236,13 +302,42 @@ class DaskExecutor(LocalExecutor):
             )
             for j in parts
         ]
+        outs = self._gather(futures)
+        return tuple(np.hstack([o[i] for o in outs]) for i in range(3))
+
+    def _gather(self, futures):
+        """The tasks' results, a lost cluster as one :func:`_lost` error."""
         try:
-            outs = self.client.gather(futures)
+            return self.client.gather(futures)
         except (InputError, NumericalError):
             raise
         except Exception as exc:  # noqa: BLE001 - the cluster's failures have many types
             raise _lost(exc) from None
-        return tuple(np.hstack([o[i] for o in outs]) for i in range(3))
+
+    def samples(
+        self, X0: np.ndarray, p: np.ndarray, u: np.ndarray, periods: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Integrate columns over ``periods`` periods as one task per worker thread.
+
+        Parameters
+        ----------
+        X0, p, u, periods
+            As in :func:`run_samples`.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(X, status)`` as in :func:`run_samples`, the tasks' parts joined in order.
+        """
+        parts = np.array_split(np.arange(X0.shape[1]), min(X0.shape[1], self.workers))
+        futures = [
+            self.client.submit(
+                _samples_task, self.shipped, self.steps, X0[:, j], p, u, periods, pure=False
+            )
+            for j in parts
+        ]
+        outs = self._gather(futures)
+        return np.concatenate([o[0] for o in outs]), np.concatenate([o[1] for o in outs])
 
     def close(self) -> None:
         """Close the client when this executor opened it."""
