@@ -31,6 +31,7 @@ _LAZY = {
     "Floquet": "gearctl.orbits.floquet",
     "sweep": "gearctl.sweeps",
     "SweepResult": "gearctl.sweeps",
+    "parameter_map": "gearctl.global_dynamics",
     "SimulationResult": "gearctl.simulation",
     "nondimensionalise": "gearctl.model.scaling",
     "Scales": "gearctl.model.scaling",

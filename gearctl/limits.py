@@ -63,6 +63,7 @@ LIMITS = {
         Limit("orbit_unknowns", 5_000, "shooting unknowns"),
         Limit("harmonics", 1_000, "harmonics"),
         Limit("chart_cells", 4_000_000, "grid cells"),
+        Limit("map_cells", 4_000_000, "two-parameter map cells"),
         # the equations of model files (gearctl.model.expressions)
         Limit("expression_chars", 10_000, "characters"),
         Limit("expression_depth", 100, "levels of nesting"),

@@ -136,6 +136,56 @@ def sweep(
     if hasattr(values, "__len__"):
         limits.check("sweep_values", "values", len(values))
     plan = SweepPlan.build(model, param, values, params, x0, options, stochastic)
+    return execute(
+        plan,
+        workers=workers,
+        scheduler=scheduler,
+        checkpoint=checkpoint,
+        resume=resume,
+        progress=progress,
+        started=started,
+    )
+
+
+def execute(
+    plan: SweepPlan,
+    *,
+    workers: int | None = None,
+    scheduler=None,
+    checkpoint=None,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    trim: Callable[[SweepPoint], SweepPoint] | None = None,
+    started: float | None = None,
+) -> SweepResult:
+    """Run a planned sweep (the second half of :func:`sweep`, shared with the two-parameter map).
+
+    Parameters
+    ----------
+    plan : SweepPlan
+        What to compute.
+    workers, scheduler, checkpoint, resume, progress
+        As in :func:`sweep`.
+    trim : callable, optional
+        ``trim(point)`` replaces each computed point before it is recorded and checkpointed
+        (a map keeps only its last samples); it must keep ``final``, ``success`` and the
+        numbers the caller reads.
+    started : float, optional
+        ``time.perf_counter()`` at the start of the call (default now).
+
+    Returns
+    -------
+    SweepResult
+        As :func:`sweep`'s.
+
+    Raises
+    ------
+    InputError
+        Work beyond a limit of :mod:`gearctl.limits`, or a checkpoint of a different sweep
+        with ``resume``.
+    """
+    started = time.perf_counter() if started is None else started
+    model, param = plan.model, plan.param
     o, points = plan.options, len(plan.x0) * len(plan.directions) * len(plan.values)
     arg = "periods" if o.periods > points else "values"
     limits.check("simulation_samples", arg, points * o.periods, "points x periods")
@@ -148,7 +198,7 @@ def sweep(
     try:
         done = dict(store.points) if store is not None else {}
         reused = len(done)
-        computed = _execute(plan, done, store, workers, scheduler, progress)
+        computed = _execute(plan, done, store, workers, scheduler, progress, trim)
     finally:
         if store is not None:
             store.close()
@@ -156,7 +206,7 @@ def sweep(
     return _result(plan, done, computed, reused, time.perf_counter() - started)
 
 
-def _execute(plan, done, store, workers, scheduler, progress) -> int:
+def _execute(plan, done, store, workers, scheduler, progress, trim=None) -> int:
     """Compute every pending column round by round into ``done``; the number computed."""
     total = len(plan.chains) * len(plan.values)
     left = len(plan.pending(done))
@@ -168,6 +218,8 @@ def _execute(plan, done, store, workers, scheduler, progress) -> int:
     with make_executor(plan.model, plan.options.steps_per_period, workers, scheduler) as ex:
         for batch in plan.rounds(done, ex.batch()):
             new = _round(plan, ex, batch)
+            if trim is not None:
+                new = {k: trim(q) for k, q in new.items()}
             done.update(new)
             if store is not None:
                 store.append(new)

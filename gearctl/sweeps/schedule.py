@@ -76,6 +76,10 @@ class SweepPlan:
         The validated settings.
     noise : dict
         ``{name: (sigma, bound)}`` of the perturbed parameters.
+    rows : tuple of (str, ndarray), optional
+        A second parameter held fixed per initial state: the chains of initial state ``s``
+        run at ``rows[1][s]`` (the rows of a two-parameter map,
+        :func:`gearctl.global_dynamics.parameter_map`); ``None`` for a one-parameter sweep.
     """
 
     model: object
@@ -85,9 +89,12 @@ class SweepPlan:
     x0: np.ndarray
     options: SweepOptions
     noise: dict
+    rows: tuple[str, np.ndarray] | None = None
 
     @classmethod
-    def build(cls, model, param: str, values, params, x0, options: dict, stochastic) -> SweepPlan:
+    def build(
+        cls, model, param: str, values, params, x0, options: dict, stochastic, rows=None
+    ) -> SweepPlan:
         """Check the arguments of :func:`~gearctl.sweeps.sweep` and build its plan.
 
         Parameters
@@ -106,6 +113,9 @@ class SweepPlan:
             Keyword arguments of :class:`SweepOptions` except ``stochastic``.
         stochastic : dict or "model" or None
             The perturbations (see :func:`~gearctl.sweeps.noise.noise_table`).
+        rows : tuple of (str, sequence of float), optional
+            A second parameter and its values, one row of chains per value, every row from
+            the one initial state ``x0``.
 
         Returns
         -------
@@ -115,9 +125,12 @@ class SweepPlan:
         Raises
         ------
         InputError
-            Unknown parameter, values out of range, bad options.
+            Unknown parameter, values out of range, bad options, a second parameter equal to
+            the first or with several initial states.
         """
         model.parameter(param)
+        if rows is not None:
+            rows = cls._rows(model, param, rows, x0)
         try:
             vals = np.asarray(values, dtype=float).ravel()
         except (TypeError, ValueError):
@@ -131,7 +144,28 @@ class SweepPlan:
         base = model.parameter_values({k: v for k, v in (params or {}).items() if k != param})
         x0s = np.atleast_2d(np.asarray([0.0] * len(model.states) if x0 is None else x0, float))
         x0s = np.array([model.state_vector(row) for row in x0s])
-        return cls(model, param, vals, base, x0s, opts, table)
+        if rows is not None:
+            x0s = np.repeat(x0s, len(rows[1]), axis=0)
+        return cls(model, param, vals, base, x0s, opts, table, rows)
+
+    @staticmethod
+    def _rows(model, param: str, rows, x0) -> tuple[str, np.ndarray]:
+        """The checked second parameter and its values."""
+        name, values2 = rows
+        model.parameter(name)
+        if name == param:
+            raise InputError(f"param2: {name!r} is the first parameter too; give another one")
+        try:
+            vals = np.asarray(values2, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise InputError(f"values2: expected numbers, got {values2!r}") from None
+        if vals.size == 0:
+            raise InputError("values2: no values of the second parameter")
+        for v in vals:
+            model.parameter(name).check(v)
+        if x0 is not None and np.ndim(x0) > 1 and len(x0) > 1:
+            raise InputError("x0: a two-parameter map starts from one initial state")
+        return name, vals
 
     @property
     def directions(self) -> list[str]:
@@ -169,7 +203,7 @@ class SweepPlan:
         dict
             Model name and content (:func:`model_digest`), gearctl version, parameter,
             values, full parameter set, initial states, options (with the perturbation table
-            and seed).
+            and seed), and the second parameter and its values of a map.
         """
         from gearctl import __version__
 
@@ -182,6 +216,7 @@ class SweepPlan:
             "params": self.model.parameter_dict(self.base),
             "x0": self.x0.tolist(),
             "options": self.options.as_dict(),
+            **({"param2": self.rows[0], "values2": self.rows[1].tolist()} if self.rows else {}),
         }
 
     def pending(self, done: dict) -> list[tuple[str, int, int]]:
@@ -258,6 +293,8 @@ class SweepPlan:
         opts = self.options
         p = self.base.copy()
         p[self.model.parameter_names.index(self.param)] = self.values[i]
+        if self.rows is not None:
+            p[self.model.parameter_names.index(self.rows[0])] = self.rows[1][s]
         count = opts.transient + opts.periods
         if not self.noise:
             return np.repeat(p[:, None], count, axis=1)
