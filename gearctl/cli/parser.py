@@ -212,6 +212,8 @@ EPILOG = (
 examples (built-in models; 'gearctl models' lists them, 'gearctl COMMAND --help' explains each):
   gearctl simulate wang2017 --set Omega=1.2 --x0 -0.5,0
   gearctl sweep wang2017 --param Omega --values 0.5:2.5:201 --out sweep1
+  gearctl map wang2017 --param Omega --values 0.5:2.5:41 --param2 Fm --values2 0.02:0.2:21 \\
+          --curves --out map1
   gearctl orbit wang2017 --set Omega=1.45 --multiple 2
   gearctl orbit wang2017 --set Omega=0.7 --set eps=0.2 --set Fm=0.1 --set Fah=0.1 \\
           --set zeta=0.05 --guess 1.2,0.2        # the saddle between two stable orbits
@@ -259,6 +261,17 @@ long-period). --direction up/down carries the final state into the next value (j
 hysteresis); --start fresh starts each value from every --x0. --seed and --noise add Wang et
 al. 2017's stochastic perturbations. --out writes sweep.json, a resumable sweep.jsonl,
 bifurcation.png, rms.png, lyapunov.png, poincare.png and phase portraits.""",
+    "map": """\
+Two-parameter map of the response: at every cell of --values (columns, --param) x --values2
+(rows, --param2) a transient of --transient periods, then --periods kept periods giving the
+period (up to 32; --period-tol), the largest Lyapunov exponent from the tangent carried
+through the same RK4 steps, the RMS of the DTE and the kind (periodic, quasi-periodic,
+chaotic, long-period). Each row is the one-parameter sweep at that --values2 value, exactly:
+--start fresh starts every cell from --x0; --start follow carries the state along each row
+up --values, as a slow sweep does. --curves adds the fold (LP) and period-doubling (PD) curves
+of the period-1 branch's two-parameter continuation (--curves-at: the --param2 value where it
+starts, default the first). --out writes map.json, a resumable map.jsonl, map_period.png and
+map_lyapunov.png.""",
     "stiffness": """\
 Mesh stiffness of a spur or helical gear pair from its geometry: ISO 6336-1:2019 method B
 (the single-pair stiffness c' and the mesh stiffness c_gamma_alpha, as a rectangular wave
@@ -396,6 +409,53 @@ def _simulate(sub):
     )
 
 
+def _run_options(p, per="value"):
+    """--transient, --periods, --steps, --workers, --scheduler: how each value (cell) is run."""
+    p.add_argument(
+        "--transient",
+        type=count,
+        default=300,
+        metavar="N",
+        help=f"periods discarded per {per} (default 300)",
+    )
+    p.add_argument(
+        "--periods",
+        type=count,
+        default=100,
+        metavar="M",
+        help=f"periods kept per {per} (default 100)",
+    )
+    p.add_argument(
+        "--steps", type=count, default=144, metavar="N", help="rk4 steps per period (default 144)"
+    )
+    p.add_argument(
+        "--workers",
+        type=count,
+        default=None,
+        metavar="K",
+        help="local threads (default: every core)",
+    )
+    p.add_argument(
+        "--scheduler", metavar="ADDR", help="run on a dask.distributed cluster (tcp://HOST:PORT)"
+    )
+
+
+def _resume_options(p, what="sweep"):
+    """--resume and --period-tol."""
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help=f"finish an interrupted {what} in --out without recomputing",
+    )
+    p.add_argument(
+        "--period-tol",
+        type=number,
+        default=1e-6,
+        metavar="TOL",
+        help="period detection tolerance, relative to the state's size (default 1e-6; ~0.03 with noise)",
+    )
+
+
 def _sweep(sub):
     p = _add(sub, "sweep", "bifurcation diagram / frequency response: sweep a parameter")
     _common(p)
@@ -427,33 +487,7 @@ def _sweep(sub):
         help="initial state (default zero); repeat for several; a negative first value: --x0 -1,0 "
         "or --x0=-1,0",
     )
-    p.add_argument(
-        "--transient",
-        type=count,
-        default=300,
-        metavar="N",
-        help="periods discarded per value (default 300)",
-    )
-    p.add_argument(
-        "--periods",
-        type=count,
-        default=100,
-        metavar="M",
-        help="periods kept per value (default 100)",
-    )
-    p.add_argument(
-        "--steps", type=count, default=144, metavar="N", help="rk4 steps per period (default 144)"
-    )
-    p.add_argument(
-        "--workers",
-        type=count,
-        default=None,
-        metavar="K",
-        help="local threads (default: every core)",
-    )
-    p.add_argument(
-        "--scheduler", metavar="ADDR", help="run on a dask.distributed cluster (tcp://HOST:PORT)"
-    )
+    _run_options(p)
     p.add_argument(
         "--seed",
         type=count,
@@ -469,18 +503,7 @@ def _sweep(sub):
         metavar="NAME=SIGMA,BOUND",
         help="perturb NAME by a Gaussian truncated at BOUND each period (repeatable; with --seed)",
     )
-    p.add_argument(
-        "--resume",
-        action="store_true",
-        help="finish an interrupted sweep in --out without recomputing",
-    )
-    p.add_argument(
-        "--period-tol",
-        type=number,
-        default=1e-6,
-        metavar="TOL",
-        help="period detection tolerance, relative to the state's size (default 1e-6; ~0.03 with noise)",
-    )
+    _resume_options(p)
     p.add_argument(
         "--poincare-at",
         type=sampled_values,
@@ -488,6 +511,67 @@ def _sweep(sub):
         help="with --out: values for the Poincare maps and phase portraits, V1,V2,... or "
         "START:STOP:COUNT (default: a few spread over --values)",
     )
+
+
+MAP_EPILOG = """\
+a 400 x 400 map on a Dask cluster (the same numbers as locally; finished cells are
+checkpointed in DIR/map.jsonl, so the same command with --resume continues after an
+interruption):
+  dask scheduler                     # on the head node; prints its address tcp://HEAD:8786
+  dask worker tcp://HEAD:8786        # on every node, one thread per core
+  gearctl map wang2017 --param Omega --values 0.5:2.5:400 --param2 Fm --values2 0.02:0.2:400 \\
+      --scheduler tcp://HEAD:8786 --out map400 --resume
+cost: wang2017 at the defaults (300 + 100 periods of 144 steps per cell) runs about
+CELLS_PER_S cells per second per core (measured on a 41 x 21 map), so 160,000 cells take about
+CORE_MIN core-minutes: about CORE_MIN min on one core, CLUSTER_MIN min on 16 cores. --start follow runs one
+cell of every row per round (parallel over the 400 rows only)."""
+
+
+def _map(sub):
+    p = _add(sub, "map", "two-parameter map of the period and Lyapunov exponent", module="map_")
+    p.epilog = MAP_EPILOG
+    _common(p)
+    p.add_argument("--param", required=True, metavar="NAME", help="the parameter of the columns")
+    p.add_argument(
+        "--values",
+        required=True,
+        type=sampled_values,
+        metavar="A:B:N",
+        help="its values (at least 2): " + _SAMPLED_HELP,
+    )
+    p.add_argument("--param2", required=True, metavar="NAME2", help="the parameter of the rows")
+    p.add_argument(
+        "--values2",
+        required=True,
+        type=sampled_values,
+        metavar="C:D:M",
+        help="its values (at least 2): " + _SAMPLED_HELP.replace("--values", "--values2"),
+    )
+    p.add_argument(
+        "--start",
+        choices=["fresh", "follow"],
+        default="fresh",
+        help="start every cell from x0 (default), or follow each row up --values carrying the state",
+    )
+    p.add_argument(
+        "--x0",
+        type=floats,
+        metavar="X,V",
+        help="initial state (default zero); a negative first value: --x0 -1,0 or --x0=-1,0",
+    )
+    p.add_argument(
+        "--curves",
+        action="store_true",
+        help="overlay the LP and PD curves of the period-1 branch's two-parameter continuation",
+    )
+    p.add_argument(
+        "--curves-at",
+        type=number,
+        metavar="V2",
+        help="with --curves: the --param2 value where the continuation starts (default the first)",
+    )
+    _run_options(p, per="cell")
+    _resume_options(p, what="map")
 
 
 def _stiffness(sub):
@@ -850,6 +934,7 @@ def build_parser():
     p = _add(sub, "report", "run the main analyses and write an HTML report")
     _common(p, out_required=True)
     _sweep(sub)
+    _map(sub)
     _stiffness(sub)
     _derive_export(sub)
     _linear(sub)

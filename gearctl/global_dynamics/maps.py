@@ -374,8 +374,7 @@ class ParameterMap(Result):
             ``quasi-periodic``, ``long-period``, ``failed``.
         """
         count = Counter(
-            f"P{p}" if p > 0 else str(k)
-            for p, k in zip(self.period.ravel(), self.kind.ravel())
+            f"P{p}" if p > 0 else str(k) for p, k in zip(self.period.ravel(), self.kind.ravel())
         )
         periods = sorted((k for k in count if k.startswith("P")), key=lambda k: int(k[1:]))
         return {k: count[k] for k in [*periods, *(k for k in count if not k.startswith("P"))]}
@@ -497,7 +496,11 @@ class ParameterMap(Result):
         from gearctl.io import header, write_json
 
         who = model if model is not None else types.SimpleNamespace(name=self.model, meta={})
-        params = {**self.params, self.param: self.values.tolist(), self.param2: self.values2.tolist()}
+        params = {
+            **self.params,
+            self.param: self.values.tolist(),
+            self.param2: self.values2.tolist(),
+        }
         head = header(self.file_kind, who, params, self.options)
         return write_json(path, {"gearctl": head, "data": self.to_dict()})
 
@@ -512,7 +515,7 @@ def map_curves(
     params: dict | None = None,
     *,
     at: float | None = None,
-    samples: int = 11,
+    samples: int | None = None,
     steps_per_period: int = 256,
     progress: Callable[[int, int], None] | None = None,
 ):
@@ -536,8 +539,9 @@ def map_curves(
         The other parameters.
     at : float, optional
         The value of ``param2`` where the curves start (default ``values2[0]``).
-    samples : int
-        Values of ``param2`` (at least 2) over the map's range at which the points are located.
+    samples : int, optional
+        Values of ``param2`` (at least 2) over the map's range at which the points are
+        located (default ``len(values2)``, at most 21).
     steps_per_period : int
         RK4 steps per period of the shooting.
     progress : callable, optional
@@ -570,7 +574,7 @@ def map_curves(
         model = load_model(model)
     name, values = _axis("param", param)
     name2, values2 = _axis("param2", param2)
-    samples = whole("samples", samples, 2)
+    samples = whole("samples", min(values2.size, 21) if samples is None else samples, 2)
     lo, hi = float(values2.min()), float(values2.max())
     at = float(values2[0]) if at is None else float(at)
     if not lo <= at <= hi:

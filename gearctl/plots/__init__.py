@@ -12,6 +12,7 @@ Where each lives:
 * :mod:`~gearctl.plots.orbits` -- a periodic orbit and its Floquet multipliers;
 * :mod:`~gearctl.plots.bifurcation` -- continued branches, multipliers along them, two-parameter curves;
 * :mod:`~gearctl.plots.harmonic` -- a harmonic-balance frequency response and its harmonic amplitudes;
+* :mod:`~gearctl.plots.maps` -- two-parameter maps of the period and the largest Lyapunov exponent;
 * :mod:`~gearctl.plots.linear` -- stability charts, periodic steady states;
 * :mod:`~gearctl.plots.feedback` -- controller before/after, control signal;
 * :mod:`~gearctl.plots.gears` -- mesh stiffness, waveforms over the mesh phase.
@@ -22,6 +23,7 @@ from gearctl.plots.feedback import control_before_after_plot, control_signal_plo
 from gearctl.plots.gears import mesh_stiffness_plot, waveform_plot
 from gearctl.plots.harmonic import harmonic_amplitudes_plot, harmonic_response_plot
 from gearctl.plots.linear import stability_chart_plot, steady_state_plot
+from gearctl.plots.maps import map_lyapunov_plot, map_period_plot
 from gearctl.plots.orbits import multipliers_plot, orbit_phase_plot
 from gearctl.plots.simulation import phase_portrait_plot, poincare_plot, time_series_plot
 from gearctl.plots.style import figure, save
@@ -36,6 +38,8 @@ __all__ = [
     "figure",
     "harmonic_amplitudes_plot",
     "harmonic_response_plot",
+    "map_lyapunov_plot",
+    "map_period_plot",
     "mesh_stiffness_plot",
     "multipliers_plot",
     "orbit_phase_plot",
