@@ -35,6 +35,8 @@ _LAZY = {
     "attractors": "gearctl.global_dynamics",
     "BasinResult": "gearctl.global_dynamics",
     "Attractor": "gearctl.global_dynamics",
+    "parameter_map": "gearctl.global_dynamics",
+    "ParameterMap": "gearctl.global_dynamics",
     "SimulationResult": "gearctl.simulation",
     "nondimensionalise": "gearctl.model.scaling",
     "Scales": "gearctl.model.scaling",
