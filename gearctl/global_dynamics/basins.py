@@ -199,7 +199,9 @@ def basins(
         When a dask cluster is lost mid-run (the finished blocks are in the checkpoint).
     """
     if grid is None:
-        raise InputError("grid: expected two (state name, values) pairs, e.g. (('x', xs), ('v', vs))")
+        raise InputError(
+            "grid: expected two (state name, values) pairs, e.g. (('x', xs), ('v', vs))"
+        )
     (n1, v1), (n2, v2) = _grid(model, grid)
     limits.check("basin_cells", "grid", v1.size * v2.size, "values1 x values2")
     workers = whole("workers", workers, 1)

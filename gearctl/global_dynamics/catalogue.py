@@ -240,5 +240,3 @@ def attractors(
         labels, _ = setup.settle(ex, X0)
     found, _ = order(setup.catalogue, labels)
     return found
-
-

@@ -102,7 +102,7 @@ def run_samples(
     Returns
     -------
     X : ndarray, shape (C, periods, n_states)
-        The stroboscopic samples :math:`x(kT)`, :math:`k = 1, \dots,` ``periods`` (NaN after a
+        The stroboscopic samples :math:`x(kT)`, :math:`k = 1, \\dots,` ``periods`` (NaN after a
         failure).
     status : ndarray, shape (C,)
         The engine's status per column (0 ok, 1 blow-up, 2 too many events in one step).
