@@ -893,6 +893,139 @@ def harmonic_section(model, params, out) -> Section:
     return Section(title, body, numbers)
 
 
+BASIN_GRID = (41, 31)
+"""Cells of the report's basin grid over the first two states (kept modest: the report stays quick)."""
+
+
+def _coexisting(branch):
+    """The parameter value midway between the first two folds of the branch, with the DTE maxima
+    of its stable orbits there (linear between branch points); None when fewer than two coexist."""
+    folds = sorted(s.value for s in branch.special_points if s.type == "LP")
+    for lo, hi in zip(folds[:-1], folds[1:]):
+        mid = 0.5 * (lo + hi)
+        found = [
+            a
+            for a, b in zip(branch.points[:-1], branch.points[1:])
+            if a.stable and b.stable and (a.value - mid) * (b.value - mid) <= 0
+        ]
+        if len(found) >= 2:
+            return mid
+    return None
+
+
+def basins_section(model, params, out) -> Section:
+    """Basins of attraction at a point where two period-1 responses coexist.
+
+    The report's period-1 branch (as in :func:`continuation_section`) is searched for two folds
+    with two stable orbits between them; midway, :func:`gearctl.basins` labels a
+    :data:`BASIN_GRID` grid of initial states of the first two states (spanning the stable
+    orbits' range twice over on each side) by the attractor each settles on (Nusse & Yorke
+    1998).
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    params : dict
+        Parameter values overriding the model's defaults.
+    out : Path
+        The folder of the figures.
+
+    Returns
+    -------
+    Section
+        The section.
+    """
+    import os
+
+    from gearctl import plots
+    from gearctl.bifurcation import continuation
+    from gearctl.bifurcation.options import ContinuationOptions
+    from gearctl.errors import NumericalError
+    from gearctl.global_dynamics import basins
+    from gearctl.orbits import Shooting
+
+    title = "Basins of attraction"
+    setup = report_setup(model, params)
+    if setup.param is None or len(model.states) < 2:
+        return Section(title, "<p>The model has no parameter to continue in.</p>", {})
+    name, (start, stop) = setup.param, setup.continuation
+    try:
+        br = continuation(
+            model,
+            name,
+            (start, stop),
+            params,
+            method=Shooting(steps_per_period=128),
+            options=ContinuationOptions(max_points=CONTINUATION_POINTS),
+        )
+    except NumericalError as exc:
+        return Section(title, f"<p>No branch: {html.escape(str(exc))}</p>", {})
+    value = _coexisting(br)
+    if value is None:
+        return Section(
+            title,
+            f"<p>No two stable period-1 responses coexist on the branch in {html.escape(name)} "
+            f"from {start:g} to {stop:g} (no pair of folds with two stable orbits between them)."
+            "</p>",
+            {},
+        )
+    at = {**(params or {}), name: value}
+    states = model.state_names[:2]
+    res = basins(
+        model,
+        at,
+        grid=[(s, _basin_axis(model, at, s, n)) for s, n in zip(states, BASIN_GRID)],
+        workers=os.cpu_count() or 1,
+    )
+    plots.save(plots.basins_plot(res), out / "basins.png")
+    rows = [
+        (
+            a.label,
+            a.kind,
+            a.period if a.period is not None else "-",
+            ", ".join(f"{v:.6g}" for v in a.state0),
+            "-"
+            if a.multipliers is None
+            else ", ".join(f"{m.real:.5f}{m.imag:+.5f}i" for m in a.multipliers),
+            f"{a.fraction:.3f}",
+        )
+        for a in res.attractors
+    ]
+    numbers = {
+        f"{name} of the basins": value,
+        "attractors": len(res.attractors),
+        **{f"fraction {a.label}": float(a.fraction) for a in res.attractors},
+        "basins time (s)": res.elapsed_s,
+    }
+    (n1, v1), (n2, v2) = res.grid
+    body = (
+        f"<p>Between the folds of the period-1 branch two stable responses coexist; at "
+        f"{html.escape(name)} = {value:.6g} (midway between the folds) every initial state of a "
+        f"{v1.size} x {v2.size} grid over {html.escape(n1)} in [{v1[0]:.3g}, {v1[-1]:.3g}] and "
+        f"{html.escape(n2)} in [{v2[0]:.3g}, {v2[-1]:.3g}] (phase 0) was integrated until it "
+        f"settled, and labelled by its attractor (periodic ones refined by shooting), in "
+        f"{res.elapsed_s:.2f} s (<code>gearctl basins</code>; Nusse &amp; Yorke 1998).</p>"
+        + _table(rows, ["attractor", "kind", "period", "state at phase 0", "multipliers", "fraction"])
+        + _figure(
+            "basins.png",
+            "Basins of attraction: one colour per attractor, its Poincaré points marked",
+        )
+    )
+    return Section(title, body, numbers)
+
+
+def _basin_axis(model, params, state, count):
+    """Values of ``state`` for the report's basin grid: the range the response from rest visits
+    at ``params`` (200 periods, then 8 kept), three times as wide about its middle."""
+    from gearctl.simulation import simulate
+
+    x = simulate(model, params, transient=200, periods=8).x[model.state_names.index(state)]
+    mid, half = 0.5 * (x.max() + x.min()), 0.5 * np.ptp(x)
+    half = half if half > 0 else max(abs(mid), 1.0)
+    return np.linspace(mid - 3 * half, mid + 3 * half, count)
+
+
 RESPONSE_BOUND = 10.0
 """A branch whose DTE grows past this many times the starting orbit's is shown only up to there."""
 
@@ -931,6 +1064,7 @@ SECTIONS = [
     control_section,
     continuation_section,
     harmonic_section,
+    basins_section,
 ]
 """The sections of the report, in order; each ``section(model, params, out)``."""
 

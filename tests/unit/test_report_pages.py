@@ -198,3 +198,30 @@ def test_harmonic_section_is_shooting_s_branch_by_harmonic_balance(tmp_path, mon
     assert "harmonic_response.png" in sec.body and "(shooting)" in sec.body
     assert (tmp_path / "harmonic_response.png").stat().st_size > 0
     assert (tmp_path / "harmonic_amplitudes.png").stat().st_size > 0
+
+
+def test_basins_section_between_wang2017_s_folds(tmp_path):
+    """The report's basins: midway between the folds of wang2017's period-1 branch (shooting's
+    0.5767677 and 0.7500015) two stable period-1 responses share the grid, each the orbit
+    find_orbit converges to from its state."""
+    from gearctl.orbits import find_orbit
+
+    model = load_model("wang2017")
+    sec = R.basins_section(model, {}, tmp_path)
+    assert R.basins_section in R.SECTIONS and sec.title == "Basins of attraction"
+    value = sec.numbers["Omega of the basins"]
+    assert value == pytest.approx(0.5 * (0.5767677 + 0.7500015), abs=1e-4)
+    p1 = [k for k in sec.numbers if k.startswith("fraction P1")]
+    assert len(p1) == 2 and sum(sec.numbers[k] for k in p1) > 0.99
+    assert (tmp_path / "basins.png").stat().st_size > 0 and "basins.png" in sec.body
+    from gearctl.global_dynamics import basins
+
+    res = basins(model, {"Omega": value}, grid=(("x", [0.5, 1.5]), ("v", [0.0, 0.1])))
+    for a in res.attractors:
+        orbit = find_orbit(model, {"Omega": value}, guess=a.state0)
+        assert np.abs(orbit.x[:, 0] - a.state0).max() < 1e-8
+
+
+def test_basins_section_without_coexistence(tmp_path):
+    sec = R.basins_section(load_model("zajicek2017"), {}, tmp_path)
+    assert sec.numbers == {} and "No two stable period-1 responses coexist" in sec.body
