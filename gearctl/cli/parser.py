@@ -123,6 +123,11 @@ def sampled_values(text):
         raise argparse.ArgumentTypeError(f"COUNT must be at least 1, got {count}")
     if count > limits.limit("sweep_values"):  # refused before the list is built
         raise argparse.ArgumentTypeError(limits.message("sweep_values", "COUNT", count))
+    return _linspace(lo, hi, count)
+
+
+def _linspace(lo, hi, count):
+    """COUNT values from ``lo`` to ``hi``, both included, as ``numpy.linspace``."""
     if count == 1:
         return [lo]
     step = (hi - lo) / (count - 1)  # as numpy.linspace: start + i * step, the end exact
@@ -131,6 +136,34 @@ def sampled_values(text):
 
 sweep_values = sampled_values
 """The 0.2 name of :func:`sampled_values`, kept for scripts."""
+
+
+GRID = "NAME=START:STOP:COUNT"
+"""The form of one axis of a grid of initial states: a state and its sampled values."""
+
+
+def grid_axis(text):
+    """``NAME=START:STOP:COUNT`` as ``(name, values)``: a state and COUNT >= 2 values from START
+    to STOP, both ends included (as ``numpy.linspace``); the model checks the name."""
+    name, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    try:
+        if not sep or not name.strip() or len(parts) != 3:
+            raise ValueError
+        lo, hi, count = number(parts[0]), number(parts[1]), int(parts[2])
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(
+            f"expected {GRID} (e.g. x=-3:3:61), got {text!r}"
+        ) from None
+    if count < 2:
+        raise argparse.ArgumentTypeError(
+            f"COUNT must be at least 2 (a grid axis needs two values), got {count} in {text!r}"
+        )
+    if lo == hi:
+        raise argparse.ArgumentTypeError(f"START and STOP must differ, got {text!r}")
+    if count > limits.limit("basin_cells"):  # refused before the list is built
+        raise argparse.ArgumentTypeError(limits.message("basin_cells", "COUNT", count))
+    return name.strip(), _linspace(lo, hi, count)
 
 
 def interval(text):
@@ -214,6 +247,8 @@ examples (built-in models; 'gearctl models' lists them, 'gearctl COMMAND --help'
   gearctl sweep wang2017 --param Omega --values 0.5:2.5:201 --out sweep1
   gearctl map wang2017 --param Omega --values 0.5:2.5:41 --param2 Fm --values2 0.02:0.2:21 \\
           --curves --out map1
+  gearctl basins wang2017 --set Omega=0.7 --set eps=0.2 --set Fm=0.1 --set Fah=0.1 \\
+          --set zeta=0.05 --grid x=-3:3:61 --grid v=-3:3:41 --out basins1
   gearctl orbit wang2017 --set Omega=1.45 --multiple 2
   gearctl orbit wang2017 --set Omega=0.7 --set eps=0.2 --set Fm=0.1 --set Fah=0.1 \\
           --set zeta=0.05 --guess 1.2,0.2        # the saddle between two stable orbits
@@ -272,6 +307,18 @@ up --values, as a slow sweep does. --curves adds the fold (LP) and period-doubli
 of the period-1 branch's two-parameter continuation (--curves-at: the --param2 value where it
 starts, default the first). --out writes map.json, a resumable map.jsonl, map_period.png and
 map_lyapunov.png.""",
+    "basins": """\
+Basins of attraction over a grid of initial states: every cell of --grid NAME=START:STOP:COUNT
+(columns, the first state) x --grid NAME2=START:STOP:COUNT (rows, the second; the other
+states at --x0) is integrated on the compiled engine until it settles, at most --transient
+periods, each cell stopping as soon as it has. Periodic attractors are recognised by their
+stroboscopic samples x(kT) up to the shift of an n-cycle, merged across cells and refined by
+shooting into exact orbits with their Floquet multipliers; the cells not periodic by then get
+a --periods window of the largest Lyapunov exponent (chaotic, quasi-periodic, long-period);
+divergent cells are an attractor too, and cells that settled on nothing are labelled -1
+(cell-by-cell basins as in Nusse & Yorke 1998). Prints the attractors with their period,
+multipliers and basin fraction; --out writes basins.json, a resumable basins.jsonl,
+basins.png and a phase portrait attractor_LABEL.png of each attractor.""",
     "stiffness": """\
 Mesh stiffness of a spur or helical gear pair from its geometry: ISO 6336-1:2019 method B
 (the single-pair stiffness c' and the mesh stiffness c_gamma_alpha, as a rectangular wave
@@ -409,22 +456,22 @@ def _simulate(sub):
     )
 
 
-def _run_options(p, per="value"):
-    """--transient, --periods, --steps, --workers, --scheduler: how each value (cell) is run."""
-    p.add_argument(
-        "--transient",
-        type=count,
-        default=300,
-        metavar="N",
-        help=f"periods discarded per {per} (default 300)",
-    )
-    p.add_argument(
-        "--periods",
-        type=count,
-        default=100,
-        metavar="M",
-        help=f"periods kept per {per} (default 100)",
-    )
+def _run_options(
+    p, per="value", transient=(300, "periods discarded per {per}"), periods=(100, "periods kept per {per}")
+):  # fmt: skip
+    """--transient, --periods, --steps, --workers, --scheduler: how each value (cell) is run;
+    ``transient`` and ``periods`` are ``(default, help)`` of the first two."""
+    for option, metavar, (default, text) in (
+        ("--transient", "N", transient),
+        ("--periods", "M", periods),
+    ):
+        p.add_argument(
+            option,
+            type=count,
+            default=default,
+            metavar=metavar,
+            help=text.format(per=per) + f" (default {default})",
+        )
     p.add_argument(
         "--steps", type=count, default=144, metavar="N", help="rk4 steps per period (default 144)"
     )
@@ -572,6 +619,49 @@ def _map(sub):
     )
     _run_options(p, per="cell")
     _resume_options(p, what="map")
+
+
+BASINS_EPILOG = """\
+use: which responses of a gear pair with backlash coexist at one operating point (a
+no-impact and an impacting period-1 response between two folds, a period-2 beside a chaotic
+one), and from which initial states the gearbox runs on each. wang2017 between its two
+folds has two stable period-1 responses (the saddle between them: 'gearctl --help', orbit):
+  gearctl basins wang2017 --set Omega=0.7 --set eps=0.2 --set Fm=0.1 --set Fah=0.1 \\
+      --set zeta=0.05 --grid x=-3:3:61 --grid v=-3:3:41 --out basins1
+the JSON 'labels' has one row per value of the second --grid state and one column per value
+of the first: an index into 'attractors', -1 for a cell that settled on nothing. Finished
+blocks of rows are checkpointed in DIR/basins.jsonl: the same command with --resume continues
+an interrupted run; --scheduler tcp://HOST:8786 runs the cells on a dask.distributed cluster
+with the same labels."""
+
+
+def _basins(sub):
+    p = _add(sub, "basins", "basins of attraction over a grid of two states: coexisting responses")
+    p.epilog = BASINS_EPILOG
+    _common(p)
+    p.add_argument(
+        "--grid",
+        required=True,
+        action="append",
+        type=grid_axis,
+        metavar=GRID,
+        help="a state and its COUNT >= 2 values, both ends included (e.g. x=-3:3:61); give "
+        "exactly two, the columns first, then the rows",
+    )
+    p.add_argument(
+        "--x0",
+        type=floats,
+        metavar="X,V",
+        help="the state of every cell, one number per state, outside the two --grid states "
+        "(default zero); a negative first value: --x0 -1,0 or --x0=-1,0",
+    )
+    _run_options(
+        p,
+        per="cell",
+        transient=(200, "most periods a cell may take to settle on a periodic attractor"),
+        periods=(64, "periods of the Lyapunov window of a cell not periodic by then"),
+    )
+    _resume_options(p, what="basin run")
 
 
 def _stiffness(sub):
@@ -935,6 +1025,7 @@ def build_parser():
     _common(p, out_required=True)
     _sweep(sub)
     _map(sub)
+    _basins(sub)
     _stiffness(sub)
     _derive_export(sub)
     _linear(sub)

@@ -13,11 +13,13 @@ Where each lives:
 * :mod:`~gearctl.plots.bifurcation` -- continued branches, multipliers along them, two-parameter curves;
 * :mod:`~gearctl.plots.harmonic` -- a harmonic-balance frequency response and its harmonic amplitudes;
 * :mod:`~gearctl.plots.maps` -- two-parameter maps of the period and the largest Lyapunov exponent;
+* :mod:`~gearctl.plots.basins` -- basins of attraction over two states, phase portraits of their attractors;
 * :mod:`~gearctl.plots.linear` -- stability charts, periodic steady states;
 * :mod:`~gearctl.plots.feedback` -- controller before/after, control signal;
 * :mod:`~gearctl.plots.gears` -- mesh stiffness, waveforms over the mesh phase.
 """
 
+from gearctl.plots.basins import attractor_phase_plot, basins_plot
 from gearctl.plots.bifurcation import branch_multipliers_plot, branch_plot, two_parameter_plot
 from gearctl.plots.feedback import control_before_after_plot, control_signal_plot
 from gearctl.plots.gears import mesh_stiffness_plot, waveform_plot
@@ -30,6 +32,8 @@ from gearctl.plots.style import figure, save
 from gearctl.plots.sweeps import bifurcation_plot, sweep_curve_plot, sweep_poincare_plot
 
 __all__ = [
+    "attractor_phase_plot",
+    "basins_plot",
     "bifurcation_plot",
     "branch_multipliers_plot",
     "branch_plot",

@@ -13,3 +13,10 @@ def load(args):
     params = dict(args.set or [])
     model.parameter_values(params)  # names and ranges checked now, with the model's message
     return model, params
+
+
+def workers(args):
+    """``--workers``, or every core when it is not given."""
+    import os
+
+    return args.workers if args.workers is not None else os.cpu_count() or 1

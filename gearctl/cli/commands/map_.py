@@ -2,7 +2,7 @@
 
 import sys
 
-from gearctl.cli.commands import load
+from gearctl.cli.commands import load, workers
 from gearctl.cli.output import Output
 
 _KEYS = (
@@ -110,7 +110,7 @@ def run(args):
             periods=args.periods,
             steps_per_period=args.steps,
             period_tol=args.period_tol,
-            workers=args.workers if args.workers is not None else _cores(),
+            workers=workers(args),
             scheduler=args.scheduler,
             checkpoint=out.path("map.jsonl") if out else None,
             resume=args.resume,
@@ -136,9 +136,3 @@ def run(args):
         from gearctl.errors import NumericalError
 
         raise NumericalError(f"map: {m.message}")
-
-
-def _cores() -> int:
-    import os
-
-    return os.cpu_count() or 1
