@@ -457,8 +457,11 @@ def _simulate(sub):
 
 
 def _run_options(
-    p, per="value", transient=(300, "periods discarded per {per}"), periods=(100, "periods kept per {per}")
-):  # fmt: skip
+    p,
+    per="value",
+    transient=(300, "periods discarded per {per}"),
+    periods=(100, "periods kept per {per}"),
+):
     """--transient, --periods, --steps, --workers, --scheduler: how each value (cell) is run;
     ``transient`` and ``periods`` are ``(default, help)`` of the first two."""
     for option, metavar, (default, text) in (
