@@ -34,6 +34,16 @@ COMMANDS = {
         "stability Omega [",
     ),
     "control": (["control", "wang2017", "--method", "ogy"], "control ogy ["),
+    "basins": (
+        ["basins", "wang2017", "--set", "Omega=0.7", "--set", "eps=0.2", "--set", "Fah=0.1"]
+        + ["--grid", "x=-3:3:300", "--grid", "v=-1:1:2", "--transient", "60", "--periods", "8"],
+        "basins x x v [",
+    ),
+    "map": (
+        ["map", "wang2017", "--param", "Omega", "--values", "0.5:2.5:5", "--param2", "Fm"]
+        + ["--values2", "0.05:0.15:3", "--transient", "40", "--periods", "8", "--steps", "32"],
+        "map Omega x Fm [",
+    ),
 }
 
 

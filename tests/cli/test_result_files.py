@@ -18,6 +18,16 @@ RUNS = {
         + ["--transient", "5", "--periods", "8", "--steps", "32", "--workers", "1"],
         {"sweep.json": "SweepResult"},
     ),
+    "map": (
+        ["map", "wang2017", "--param", "Omega", "--values", "1.0:1.2:3", "--param2", "Fm"]
+        + ["--values2", "0.1,0.2", "--transient", "5", "--periods", "8", "--steps", "32"],
+        {"map.json": "ParameterMap"},
+    ),
+    "basins": (
+        ["basins", "wang2017", "--set", "Omega=0.7", "--grid", "x=-1:1:3", "--grid", "v=-1:1:2"]
+        + ["--transient", "40", "--periods", "8", "--workers", "1"],
+        {"basins.json": "BasinResult"},
+    ),
     "orbit": (["orbit", "wang2017"], {"orbit.json": "PeriodicOrbit"}),
     "continue": (
         ["continue", "wang2017", "--param", "Omega", "--values", "2.5:2.3", "--sweep", "0"]
