@@ -304,3 +304,17 @@ def test_attractor_portrait_is_the_shooting_orbit(api, tmp_path):
     assert [line.get_marker() for line in ax.lines] == ["o"]
     with pytest.raises(gearctl.InputError, match="no attractor 'P2-a' .attractors: P1-a, P1-b"):
         plots.attractor_phase_plot(api, "P2-a")
+
+
+def test_scheduler_gives_the_same_labels(capsys, cli):
+    distributed = pytest.importorskip("distributed")
+    data, _ = cli
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        code, out, err = run(capsys, *ARGV, "--scheduler", cluster.scheduler_address, "--json")
+    assert code == 0, err
+    remote = json.loads(out)
+    assert remote["labels"] == data["labels"]
+    for got, want in zip(remote["attractors"], data["attractors"]):
+        assert {k: v for k, v in got.items() if k != "elapsed_s"} == want

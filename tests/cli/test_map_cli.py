@@ -192,3 +192,16 @@ def test_required_options(capsys):
     code, out, err = run(capsys, "map", "wang2017", "--param", "Omega", "--values", "0.5:2.5:5")
     assert code == 2 and out == ""
     assert "the following arguments are required: --param2, --values2" in err
+
+
+def test_scheduler_gives_the_same_map(capsys, cli):
+    distributed = pytest.importorskip("distributed")
+    data, _ = cli
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        code, out, err = run(capsys, *ARGV, "--scheduler", cluster.scheduler_address, "--json")
+    assert code == 0, err
+    remote = json.loads(out)
+    for key in ("period", "kind", "rms", "lyapunov"):
+        assert remote[key] == data[key], key
