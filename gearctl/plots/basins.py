@@ -61,7 +61,8 @@ def attractor_colour(result, index: int) -> str:
 def _describe(a) -> str:
     """``period n`` (``, unstable``) or the kind of an attractor."""
     if a.kind == "periodic":
-        return f"period {a.period}" + (", unstable" if a.stable is False else "")
+        note = ", not refined" if a.multipliers is None else ""
+        return f"period {a.period}" + (", unstable" if a.stable is False else note)
     if a.kind == "long-period":
         return f"no period up to {a.period}" if a.period else "long-period"
     return a.kind
@@ -86,6 +87,25 @@ def _points(ax: Axes, a, i: int, j: int, colour: str, label: str | None = None) 
     return True
 
 
+def _limits(ax: Axes, result, i: int, j: int) -> None:
+    """The grid's extent (half a cell beyond its end values), widened to show every Poincaré
+    point of the attractors that lies outside it."""
+    spans = []
+    for (_, v), row in zip(result.grid, (i, j)):
+        v = np.asarray(v, float)
+        half = np.ptp(v) / (2 * (v.size - 1))
+        pts = [np.asarray(a.samples, float)[row] for a in result.attractors if a.samples.size]
+        pts = np.concatenate(pts) if pts else np.empty(0)
+        pts = pts[np.isfinite(pts)]
+        lo, hi = v.min() - half, v.max() + half
+        if pts.size and (pts.min() < lo or pts.max() > hi):
+            margin = 0.05 * (max(hi, pts.max()) - min(lo, pts.min()))
+            lo, hi = min(lo, pts.min() - margin), max(hi, pts.max() + margin)
+        spans.append((lo, hi))
+    ax.set_xlim(*spans[0])
+    ax.set_ylim(*spans[1])
+
+
 def basins_plot(result, ax: Axes | None = None) -> Figure:
     """The basins of attraction: each cell coloured by the attractor it settles on.
 
@@ -102,7 +122,8 @@ def basins_plot(result, ax: Axes | None = None) -> Figure:
     Figure
         The figure drawn into: one colour per attractor (:func:`attractor_colour`), the
         attractors' Poincaré points :math:`x(kT)` marked (circles for periodic ones, dots for
-        the others), a legend with each label, its period or kind and its basin fraction.
+        the others; the axes widened beyond the grid to show those outside it), a legend with
+        each label, its period or kind and its basin fraction.
     """
     fig, ax = axes(ax, (8, 5))
     (n1, v1), (n2, v2) = result.grid
@@ -119,13 +140,11 @@ def basins_plot(result, ax: Axes | None = None) -> Figure:
         vmax=len(colours) - 0.5,
         rasterized=True,
     )
-    dx, dy = np.ptp(v1) / (2 * (v1.size - 1)), np.ptp(v2) / (2 * (v2.size - 1))
-    ax.set_xlim(v1.min() - dx, v1.max() + dx)
-    ax.set_ylim(v2.min() - dy, v2.max() + dy)
     i, j = _plane(result)
     marked = False
     for k, a in enumerate(result.attractors):
         marked |= _points(ax, a, i, j, colours[k + 1])
+    _limits(ax, result, i, j)
     handles = [
         Patch(
             facecolor=colours[k + 1],

@@ -318,3 +318,14 @@ def test_scheduler_gives_the_same_labels(capsys, cli):
     assert remote["labels"] == data["labels"]
     for got, want in zip(remote["attractors"], data["attractors"]):
         assert {k: v for k, v in got.items() if k != "elapsed_s"} == want
+
+
+def test_basin_figure_widens_to_show_points_outside_the_grid(api):
+    import dataclasses
+
+    far = dataclasses.replace(api.attractors[0], samples=np.array([[5.0], [-6.0]]))
+    fig = plots.basins_plot(dataclasses.replace(api, attractors=(far, *api.attractors[1:])))
+    ax = fig.axes[0]
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert x0 == -3.375 and x1 > 5 and y0 < -6 and y1 == 3.5  # half a cell beyond the grid
+    assert plots.basins_plot(api).axes[0].get_xlim() == (-3.375, 3.375)
