@@ -329,3 +329,12 @@ def test_basin_figure_widens_to_show_points_outside_the_grid(api):
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     assert x0 == -3.375 and x1 > 5 and y0 < -6 and y1 == 3.5  # half a cell beyond the grid
     assert plots.basins_plot(api).axes[0].get_xlim() == (-3.375, 3.375)
+
+
+def test_a_finished_checkpoint_is_not_overwritten_without_resume(capsys, cli):
+    _, folder = cli
+    before = (folder / "basins.jsonl").read_text()
+    code, out, err = run(capsys, *ARGV, "--out", str(folder))
+    assert code == 2 and out == ""
+    assert err.startswith("error: checkpoint: ") and err.count("\n") == 1
+    assert (folder / "basins.jsonl").read_text() == before
