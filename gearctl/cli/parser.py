@@ -144,7 +144,8 @@ GRID = "NAME=START:STOP:COUNT"
 
 def grid_axis(text):
     """``NAME=START:STOP:COUNT`` as ``(name, values)``: a state and COUNT >= 2 values from START
-    to STOP, both ends included (as ``numpy.linspace``); the model checks the name."""
+    to STOP, both ends included (as ``numpy.linspace``); the command checks the name against
+    the model."""
     name, sep, spec = text.partition("=")
     parts = spec.split(":")
     try:
@@ -231,9 +232,10 @@ _SAMPLED_HELP = (
 RANGES = """\
 ranges (one syntax in every command):
   START:STOP:COUNT  COUNT values from START to STOP, both ends included (numpy.linspace), where
-                    a list of values is sampled: sweep --values and --poincare-at, stability
-                    --values and --values2, continue --values2. A list V1,V2,... or one value
-                    works there too: --values 0.5:2.5:201, --values 1.2,1.45,1.8
+                    a list of values is sampled: sweep --values and --poincare-at, map and
+                    stability --values and --values2, continue --values2. A list V1,V2,... or
+                    one value works there too: --values 0.5:2.5:201, --values 1.2,1.45,1.8;
+                    a state's values in basins --grid NAME=START:STOP:COUNT (COUNT >= 2)
   START:STOP        an interval, followed from START until the branch leaves it: continue
                     --values 2.5:0.5, harmonic --values 2.5:0.5 (STOP below START continues
                     downwards)
