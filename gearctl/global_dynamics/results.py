@@ -231,7 +231,8 @@ class BasinResult(Result):
         )
 
     def to_dict(self) -> dict[str, Any]:
-        """The fields as JSON values (the grid as ``[[name, values], ...]``).
+        """The fields as JSON values (the grid as ``[[name, values], ...]``, each attractor
+        by :meth:`Attractor.to_dict`).
 
         Returns
         -------
@@ -239,6 +240,7 @@ class BasinResult(Result):
             What :meth:`save` writes under ``data``.
         """
         out = super().to_dict()
+        out["attractors"] = [a.to_dict() for a in self.attractors]
         out["grid"] = [[n, np.asarray(v, float).tolist()] for n, v in self.grid]
         return out
 
