@@ -112,9 +112,18 @@ def _grid(model, grid):
                 f"grid: {name!r} is not a state of model {model.name} "
                 f"(states: {', '.join(model.state_names)})"
             )
-        v = np.asarray(values, float).ravel()
-        if v.size < 2 or not np.isfinite(v).all():
-            raise InputError(f"grid: {name} needs two or more finite values, got {v.size}")
+        try:
+            v = np.asarray(values, float)
+        except (TypeError, ValueError):
+            raise InputError(f"grid: {name} needs numbers, got {values!r}") from None
+        if v.ndim != 1 or v.size < 2:
+            raise InputError(
+                f"grid: {name} needs a sequence of two or more values, got shape {v.shape}"
+            )
+        if not np.isfinite(v).all():
+            raise InputError(
+                f"grid: {name} has a value that is not finite: {v[~np.isfinite(v)][0]}"
+            )
         out.append((str(name), v))
     if out[0][0] == out[1][0]:
         raise InputError(f"grid: the two states must differ, got {out[0][0]!r} twice")

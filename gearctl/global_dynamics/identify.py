@@ -45,7 +45,8 @@ class Entry:
         The cycle's points (periodic, from the refined orbit when refined) or samples of the
         cloud.
     guess : ndarray, shape (n_states,)
-        The canonical cycle point the refinement started from.
+        Where the refinement starts: the canonical cycle point, or the start of the
+        :math:`nT` orbit shot from it when that orbit has a smaller period (:func:`refine`).
     stable : bool or None
         Whether the refined orbit is stable (None: not refined, or non-periodic).
     lyapunov : float or None
@@ -325,8 +326,13 @@ def refine(model, params: dict, u: np.ndarray, entry: Entry, match_tol: float) -
     """Refine a periodic entry by shooting from its ``guess`` (in place).
 
     Sets ``orbit``, ``stable`` and ``points`` (the orbit's states at :math:`kT`,
-    :math:`k = 0, \\dots, n-1`); a failed Newton solve, or an orbit of another minimal period,
-    leaves the cell's cycle with ``orbit=None`` and the reason in ``message``.
+    :math:`k = 0, \\dots, n-1`). A cycle of :math:`n` points on an orbit of a smaller period
+    :math:`m` (a cell still converging to a period-:math:`m` orbit, whose samples repeat every
+    :math:`n` periods within the recurrence's tolerance sooner than every :math:`m`) becomes
+    that orbit: ``period`` :math:`m`, shot again with ``multiple=m`` from the :math:`nT`
+    orbit's start, which becomes ``guess`` (so a resumed run shoots the same). A failed Newton
+    solve, or an orbit away from the cell's cycle, leaves the cycle with ``orbit=None`` and the
+    reason in ``message``.
 
     Parameters
     ----------
@@ -344,21 +350,29 @@ def refine(model, params: dict, u: np.ndarray, entry: Entry, match_tol: float) -
     from gearctl.orbits import find_orbit
 
     n = int(entry.period)
-    try:
-        orbit = find_orbit(model, params, guess=entry.guess, multiple=n, u=u, throw=False)
-    except GearctlError as exc:
-        entry.message = f"refinement by shooting failed: {exc}"
-        return
-    if not orbit.success:
-        entry.message = f"refinement by shooting failed: {orbit.message}"
-        return
-    if orbit.minimal_multiple not in (None, n):
-        entry.message = f"shooting found an orbit of period {orbit.minimal_multiple}T instead"
-        return
+    guess = entry.guess
+    while True:
+        try:
+            orbit = find_orbit(model, params, guess=guess, multiple=n, u=u, throw=False)
+        except GearctlError as exc:
+            entry.message = f"refinement by shooting failed: {exc}"
+            return
+        if not orbit.success:
+            entry.message = f"refinement by shooting failed: {orbit.message}"
+            return
+        m = orbit.minimal_multiple
+        if m in (None, n):
+            break
+        if n % m:
+            entry.message = f"shooting found an orbit of period {m}T instead"
+            return
+        n, guess = m, orbit.state0
     T = orbit.period / n
     k = np.searchsorted(orbit.t, T * np.arange(n) - 1e-9 * T)
     points = orbit.x[:, k].T
-    if not same_cycle(canonical(entry.points), canonical(points), 100 * match_tol):
+    cycle = np.asarray(entry.points, float)
+    if not same_cycle(cycle, np.tile(points, (len(cycle) // n, 1)), 100 * match_tol):
         entry.message = "shooting converged to an orbit away from the cells' cycle"
         return
+    entry.period, entry.guess = n, np.asarray(guess, float).copy()
     entry.points, entry.orbit, entry.stable = points, orbit, bool(orbit.stable)

@@ -20,6 +20,7 @@ import gearctl
 from gearctl import limits
 from gearctl.errors import InputError
 from gearctl.global_dynamics import BasinResult, attractors, basins
+from gearctl.global_dynamics.identify import Catalogue, Entry, refine
 from gearctl.model.files import model_from_dict
 from gearctl.orbits import find_orbit
 
@@ -208,6 +209,35 @@ def test_attractors_from_starts(duffing):
         attractors(duffing, starts=4, box=[[-1, 1]])
 
 
+def test_cycle_of_a_converging_cell_is_its_orbit(linear):
+    # a cell spiralling into the P1 orbit can repeat every 2 or 3 periods within the
+    # recurrence's tolerance before it repeats every period: the cycle is the P1 orbit
+    W, z, F = LIN.values()
+    X = F / (1 - W**2 + 2j * z * W)
+    star = np.array([X.real, (1j * W * X).real])
+    cat = Catalogue(linear, linear.parameter_dict(linear.parameter_values()), np.zeros(0), 1e-5)
+    d = np.array([1e-6, -2e-6])
+    i = cat.cycle(np.array([star + d, star - d]))
+    e = cat.entries[i]
+    assert (i, e.kind, e.period, e.stable, e.message) == (0, "periodic", 1, True, "ok")
+    np.testing.assert_allclose(e.points, [star], rtol=0, atol=1e-8)
+    assert e.orbit.minimal_multiple == 1 and len(e.orbit.multipliers) == 2
+    assert cat.cycle(np.array([star + d, star, star - d])) == 0 and len(cat.entries) == 1
+    # a resumed run shoots again from the entry's record: the same orbit, bit for bit
+    again = Entry.from_record(e.record())
+    refine(linear, cat.params, cat.u, again, 1e-5)
+    np.testing.assert_array_equal(again.orbit.state0, e.orbit.state0)
+
+
+def test_no_spurious_subharmonic_in_wang2017(wang):
+    # Omega = 2: one P1 orbit (multipliers 0.78 e^{+-i phi}); slow cells once gave a P2 entry
+    # whose shooting failed ("an orbit of period 1T instead") beside it
+    found = attractors(wang, {"Omega": 2.0, "Fah": 0.05}, starts=8, transient=150)
+    assert [(a.label, a.cells, a.message) for a in found] == [("P1-a", 8, "ok")]
+    o = find_orbit(wang, {"Omega": 2.0, "Fah": 0.05})
+    assert np.abs(o.state0 - found[0].state0).max() < 1e-8
+
+
 # -- wang2017 where two period-1 responses coexist -----------------------------------------------------
 WANG = {"Omega": 0.7, "eps": 0.2, "Fm": 0.1, "Fah": 0.1, "zeta": 0.05}
 WGRID = (("x", np.linspace(-3, 3, 25)), ("v", np.linspace(-3, 3, 21)))  # 3 blocks of rows
@@ -361,9 +391,11 @@ def test_divergent_and_not_settled(linear, duffing):
         ((("x", [0, 1]),), "grid: expected two .* got 1"),
         ((("x", [0, 1]), ("w", [0, 1])), "grid: 'w' is not a state of model oscillator"),
         ((("x", [0, 1]), ("x", [2, 3])), "grid: the two states must differ, got 'x' twice"),
-        ((("x", [0]), ("v", [0, 1])), "grid: x needs two or more finite values, got 1"),
-        ((("x", [0, 1]), ("v", [0, np.inf])), "grid: v needs two or more finite values"),
-        ((("x", [0, 1]), ("v", [0, np.nan])), "grid: v needs two or more finite values"),
+        ((("x", [0]), ("v", [0, 1])), r"grid: x needs a sequence of two or more .* \(1,\)"),
+        ((("x", np.eye(2)), ("v", [0, 1])), r"grid: x needs a sequence .* shape \(2, 2\)"),
+        ((("x", [0, 1]), ("v", [0, np.inf])), "grid: v has a value that is not finite: inf"),
+        ((("x", [0, 1]), ("v", [0, np.nan])), "grid: v has a value that is not finite: nan"),
+        ((("x", ["a", "b"]), ("v", [0, 1])), r"grid: x needs numbers, got \['a', 'b'\]"),
         (3, r"grid: expected two \(state name, values\) pairs"),
     ],
 )
