@@ -288,6 +288,38 @@ def test_wang2017_attractors_are_the_shooting_orbits(wang, wang_basins):
     assert np.abs(r.attractors[0].state0 - r.attractors[1].state0).max() > 0.1
 
 
+def test_chaotic_attractor_against_scipy(wang):
+    # Omega = 1.4, Fah = 0.1: chaos everywhere on the grid, one attractor (the clouds merge)
+    P, K = {"Omega": 1.4, "Fah": 0.1}, 64
+    grid = (("x", np.linspace(-2, 2, 4)), ("v", np.linspace(-2, 2, 3)))
+    r = basins(wang, P, grid=grid, transient=40, periods=K)
+    (a,) = r.attractors
+    assert (a.label, a.kind, a.period, a.multipliers, a.stable, a.cells) == (
+        "C-a", "chaotic", None, None, None, 12,
+    )  # fmt: skip
+    assert (r.labels == 0).all() and (r.periods_run == 40 + K).all()
+    assert a.samples.shape == (2, K + 11 * 64)  # the first cell's window, 64 of each other's
+    # the first cell's K section points x_1..x_K, one period apart: solve_ivp carries each to
+    # the next, and Benettin's QR of the hand-written variational equation along them gives
+    # the largest exponent of the same window (less its first period)
+    p = wang.parameter_values(P)
+    T = wang.excitation_period(p)
+    S = a.samples[:, :K].T
+    Q, logs, gap = np.eye(2), np.zeros(2), 0.0
+    for k in range(K - 1):
+        e = solve_ivp(
+            wang_variational, (0, T), np.concatenate([S[k], Q.ravel()]), args=(p,), rtol=1e-10,
+            atol=1e-12,
+        ).y[:, -1]  # fmt: skip
+        gap = max(gap, np.abs(e[:2] - S[k + 1]).max())
+        Q, R = np.linalg.qr(e[2:].reshape(2, 2))
+        logs += np.log(np.abs(np.diag(R)))
+    lam = logs / ((K - 1) * T)
+    assert gap < 1e-6  # measured 1.4e-8: the engine's RK4 at 144 steps per period
+    assert lam.sum() == pytest.approx(-2 * p[0], abs=1e-6)  # Liouville: the trace is -2 zeta
+    assert lam[0] > 2e-3 and a.lyapunov == pytest.approx(lam[0], rel=0.03)
+
+
 def test_workers_resume_and_dask_identical(wang, wang_basins, tmp_path):
     args = dict(grid=WGRID, transient=120)
     same_result(wang_basins, basins(wang, WANG, workers=2, **args))
