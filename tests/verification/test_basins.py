@@ -288,6 +288,36 @@ def test_wang2017_attractors_are_the_shooting_orbits(wang, wang_basins):
     assert np.abs(r.attractors[0].state0 - r.attractors[1].state0).max() > 0.1
 
 
+def test_period_two_attractors_up_to_the_shift(wang):
+    # Omega = 1.4, Fah = 0.05: two stable period-2 orbits (neither the other shifted by T)
+    P = {"Omega": 1.4, "Fah": 0.05}
+    r = basins(wang, P, grid=WGRID, transient=120)
+    assert [(a.label, a.period, a.stable) for a in r.attractors] == [
+        ("P2-a", 2, True),
+        ("P2-b", 2, True),
+    ]
+    assert r.success and sum(a.cells for a in r.attractors) == r.labels.size
+    p = wang.parameter_values(P)
+    T = wang.excitation_period(p)
+    for a in r.attractors:
+        o = find_orbit(wang, P, guess=a.state0, multiple=2)
+        assert o.minimal_multiple == 2 and np.abs(o.state0 - a.state0).max() < 1e-8
+        assert np.abs(sorted_mu(o.multipliers) - sorted_mu(a.multipliers)).max() < 1e-8
+        # its two section points: solve_ivp carries each to the other in one period
+        for i in (0, 1):
+            y = solve_ivp(wang_rhs, (0, T), a.samples[:, i], args=tuple(p), rtol=1e-11, atol=1e-12)
+            assert np.abs(y.y[:, -1] - a.samples[:, 1 - i]).max() < 1e-6
+        # started at either phase: one attractor
+        (b,) = attractors(wang, P, starts=a.samples.T, transient=120)
+        assert (b.label, b.cells) == ("P2-a", 2)
+        assert np.abs(b.state0 - a.state0).max() < 1e-10
+    a, b = r.attractors
+    assert (
+        np.abs(a.samples - b.samples).max() > 0.05
+        and np.abs(a.samples - b.samples[:, ::-1]).max() > 0.05
+    )
+
+
 def test_chaotic_attractor_against_scipy(wang):
     # Omega = 1.4, Fah = 0.1: chaos everywhere on the grid, one attractor (the clouds merge)
     P, K = {"Omega": 1.4, "Fah": 0.1}, 64
