@@ -19,7 +19,7 @@ Where things live
     :mod:`~gearctl.global_dynamics.settle`
         Integrating a batch of cells until each has settled.
     :mod:`~gearctl.global_dynamics.cells`
-        The vectorised per-cell tests: recurrence, divergence.
+        The vectorised per-cell tests: recurrence, divergence, running away.
     :mod:`~gearctl.global_dynamics.identify`
         The running catalogue: cycles up to the cyclic shift, refinement, clouds.
     :mod:`~gearctl.global_dynamics.checkpoint`

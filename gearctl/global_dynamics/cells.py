@@ -17,6 +17,19 @@ Recurrence (:func:`recurrence`)
 Divergence (:func:`diverged`)
     A sample that is not finite or above :data:`gearctl.simulation.BLOWUP` (1e12), or an
     engine blow-up status.
+
+Running away (:func:`running_away`)
+    A cell still growing slowly after the transient (a weakly unstable response, far from
+    the blow-up level) has a positive largest Lyapunov exponent :math:`\lambda_1` like a
+    chaotic one, but its state grows with its tangent: over a window of samples
+    :math:`x_k = x(t_k)`, :math:`t_k = kT`, the least-squares slope
+
+    .. math:: s = \frac{\sum_k (t_k - \bar t)(\ell_k - \bar\ell)}{\sum_k (t_k - \bar t)^2},
+              \qquad \ell_k = \ln\|x_k\|_\infty,
+
+    is at least :math:`\lambda_1 / 2` and :math:`e^{s (t_{K-1} - t_0)} \ge 2`: the state at
+    least doubles. A chaotic attractor is bounded, its slope only noise (below
+    :math:`2\cdot10^{-3}` for the ``wang2017`` chaos, :math:`\lambda_1 \approx 0.1`).
 """
 
 from __future__ import annotations
@@ -81,3 +94,28 @@ def diverged(samples: np.ndarray, status: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         big = (np.abs(np.nan_to_num(samples, nan=0.0)) > BLOWUP).any(axis=(1, 2))
     return bad | big | (np.asarray(status) == 1)
+
+
+def running_away(window: np.ndarray, period: float, rate: float) -> bool:
+    r"""Whether a window of samples grows with its largest Lyapunov exponent (module notes).
+
+    Parameters
+    ----------
+    window : ndarray, shape (K, n_states)
+        Consecutive samples :math:`x(kT)`, :math:`K \ge 2`.
+    period : float
+        :math:`T`.
+    rate : float
+        The window's largest exponent :math:`\lambda_1` (positive).
+
+    Returns
+    -------
+    bool
+        True when the slope :math:`s` of :math:`\ln\|x_k\|_\infty` is at least
+        :math:`\lambda_1 / 2` and the state at least doubles over the window.
+    """
+    ell = np.log(np.maximum(np.abs(window).max(axis=1), np.finfo(float).tiny))
+    t = period * np.arange(len(window))
+    t = t - t.mean()
+    s = float(t @ (ell - ell.mean()) / (t @ t))
+    return s >= rate / 2 and s * (t[-1] - t[0]) >= np.log(2.0)

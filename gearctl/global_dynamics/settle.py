@@ -14,7 +14,8 @@ threads or dask tasks). After every call, for the cells still open:
 
 The cells still open after ``transient`` periods are integrated ``periods`` more with the
 tangent, and classified by their largest Lyapunov exponent
-(:mod:`gearctl.global_dynamics.identify`). The labels depend only on the batch and the
+(:mod:`gearctl.global_dynamics.identify`); a positive exponent whose state grows with it is
+divergence, not chaos (:func:`~gearctl.global_dynamics.cells.running_away`). The labels depend only on the batch and the
 catalogue it starts from, never on how the lanes are split over threads or tasks.
 """
 
@@ -22,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gearctl.global_dynamics.cells import diverged, recurrence
+from gearctl.global_dynamics.cells import diverged, recurrence, running_away
 from gearctl.global_dynamics.identify import Catalogue
 from gearctl.sweeps.analysis import classify_response, detect_period, lyapunov_spectrum
 
@@ -118,6 +119,9 @@ def _classify(ex, cat, x, open_, labels, p, u, o) -> None:
             labels[c] = cat.cycle(W[:, K - m :].T)
             continue
         lam = float(lyapunov_spectrum(L[:, j], T)[0])
+        if lam > o["chaos_tol"] and running_away(W.T, T[0], lam):
+            labels[c] = cat.divergent()  # unbounded, not chaotic
+            continue
         kind = classify_response(None, lam, o["chaos_tol"])
         period = None
         if kind == "long-period":

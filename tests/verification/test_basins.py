@@ -430,6 +430,11 @@ def test_divergent_and_not_settled(linear, duffing):
     T = 2 * np.pi / LIN["W"]
     assert (r.periods_run >= np.log(1e12) / 0.1 / T - 8).all()
     assert (r.periods_run < r.options["transient"]).all()
+    # slower growth, e^{0.003 t}: far below the blow-up level after the transient, a positive
+    # exponent (0.003) in the window, but the state grows with it: divergent, not chaotic
+    r = basins(linear, {"zeta": -0.003}, grid=(("x", [-1.0, 1.0]), ("v", [0.0, 1.0])))
+    assert [(a.label, a.cells) for a in r.attractors] == [("divergent", 4)]
+    assert (r.periods_run == 200 + 64).all()
     # one chunk of transient and no Lyapunov window: the cells far from the foci settle on nothing
     r = basins(duffing, grid=(("x", [-1.0, 0.0, 1.5]), ("v", [0.0, 1.9])), transient=8, periods=0)
     # the focus at -1 (started on it), the saddle: stable first; +1 was not met
