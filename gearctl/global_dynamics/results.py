@@ -242,7 +242,6 @@ class BasinResult(Result):
         out = super().to_dict()
         out["attractors"] = [a.to_dict() for a in self.attractors]
         out["grid"] = [[n, np.asarray(v, float).tolist()] for n, v in self.grid]
-        out["attractors"] = [a.to_dict() for a in self.attractors]
         return out
 
     @classmethod
