@@ -310,7 +310,7 @@ def test_scheduler_gives_the_same_labels(capsys, cli):
     distributed = pytest.importorskip("distributed")
     data, _ = cli
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=":0"
     ) as cluster:
         code, out, err = run(capsys, *ARGV, "--scheduler", cluster.scheduler_address, "--json")
     assert code == 0, err
