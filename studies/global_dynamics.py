@@ -137,15 +137,15 @@ def fractions_figure(results, folds, path):
 # ---------------------------------------------------------------------------------------------
 
 
-def noisy_labels(model, res, scale, periods, seed=2017):
-    r"""Labels of the basin grid's cells integrated with perturbed parameters.
+def noisy_labels(model, res, scale, horizons, seed=2017):
+    r"""Labels of the basin grid's cells integrated with perturbed parameters, at each horizon.
 
-    Every cell runs ``periods`` excitation periods, the parameters of period :math:`k` drawn
-    from the model's ``[stochastic]`` table (truncated Gaussians, Wang et al. 2017 section 3.3)
-    with every sigma and bound times ``scale`` (0: none, the check of the labelling), one
-    generator per cell; its last stroboscopic
-    sample is labelled by the nearest cycle point of the clean run's stable periodic attractors, when
-    nearer than a third of the smallest distance between two attractors (else -1).
+    Every cell runs ``max(horizons)`` excitation periods, the parameters of period :math:`k`
+    drawn from the model's ``[stochastic]`` table (truncated Gaussians, Wang et al. 2017 section
+    3.3) with every sigma and bound times ``scale`` (0: none, the check of the labelling), one
+    generator per cell. Its stroboscopic sample after each horizon is labelled by the nearest
+    cycle point of the clean run's stable periodic attractors, when nearer than a third of the
+    smallest distance between two of them (else -1). Returns one label grid per horizon.
     """
     eng = engine(model)
     table = {
@@ -158,6 +158,7 @@ def noisy_labels(model, res, scale, periods, seed=2017):
     X0 = np.zeros((v1.size * v2.size, len(model.states)))
     X0[:, model.state_names.index(n1)] = np.tile(v1, v2.size)
     X0[:, model.state_names.index(n2)] = np.repeat(v2, v1.size)
+    periods = max(horizons)
     P = np.stack(
         [
             perturbed_parameters(
@@ -169,16 +170,30 @@ def noisy_labels(model, res, scale, periods, seed=2017):
         ]
     )
     steps = res.options["steps_per_period"]
-    x = eng.run(X0, P, steps_per_period=steps, count=periods * steps, workers=2).x
+    S = eng.run(X0, P, steps_per_period=steps, count=periods * steps, every=steps, workers=2)
     cycles = [(i, a.samples.T) for i, a in enumerate(res.attractors) if a.stable]
     gap = min(
         (np.abs(A[:, None] - B[None]).max(-1).min() for (_, A), (_, B) in _pairs(cycles)),
         default=1.0,
     )
-    d = np.array([np.abs(x[:, None] - A[None]).max(-1).min(-1) for _, A in cycles])
-    labels = np.array([cycles[k][0] for k in d.argmin(0)])
-    labels[d.min(0) > gap / 3] = -1
-    return labels.reshape(res.labels.shape)
+    out = []
+    for h in horizons:
+        x = S.samples[:, h - 1]
+        d = np.array([np.abs(x[:, None] - A[None]).max(-1).min(-1) for _, A in cycles])
+        labels = np.array([cycles[k][0] for k in d.argmin(0)])
+        labels[d.min(0) > gap / 3] = -1
+        out.append(labels.reshape(res.labels.shape))
+    return out
+
+
+def boundary(labels):
+    """Cells with a 4-neighbour of another label."""
+    edge = np.zeros(labels.shape, bool)
+    edge[1:] |= labels[1:] != labels[:-1]
+    edge[:-1] |= labels[1:] != labels[:-1]
+    edge[:, 1:] |= labels[:, 1:] != labels[:, :-1]
+    edge[:, :-1] |= labels[:, 1:] != labels[:, :-1]
+    return edge
 
 
 def _pairs(items):
@@ -276,23 +291,29 @@ def main():
     for a in res.attractors:
         if a.kind == "periodic" and a.stable:
             plots.save(
-                plots.attractor_phase_plot(res, a.label), out / f"global_dynamics_attractor_{a.label}.png"
+                plots.attractor_phase_plot(res, a.label),
+                out / f"global_dynamics_attractor_{a.label}.png",
             )
     fractions_figure(results, folds, out / "global_dynamics_fractions.png")
 
     # the perturbations
     horizons = (100,) if quick else (100, 300)
-    noise_rows = []
+    noise_rows, later, moved_cells, final = [], {}, {}, {}
     stable = [i for i, a in enumerate(res.attractors) if a.stable]
     clean = res.labels
     for scale in (0.0, 1.0, 5.0):
-        for periods in horizons if scale else horizons[-1:]:
-            lab = noisy_labels(model, res, scale, periods)
-            if scale == 1.0 and periods == horizons[-1]:
-                plots.save(
-                    plots.basins_plot(with_labels(res, lab)),
-                    out / "global_dynamics_basins_noisy.png",
-                )
+        labs = noisy_labels(model, res, scale, horizons)
+        later[scale] = int((labs[0] != labs[-1]).sum())
+        moved_cells[scale] = (labs[-1] != clean) & (labs[-1] >= 0) & (clean >= 0)
+        final[scale] = labs[-1]
+        if scale == 1.0:
+            plots.save(
+                plots.basins_plot(with_labels(res, labs[-1])),
+                out / "global_dynamics_basins_noisy.png",
+            )
+        for periods, lab in zip(horizons, labs):
+            if scale == 0 and periods != horizons[-1]:
+                continue
             moved = {
                 (i, j): int(((clean == i) & (lab == j)).sum())
                 for i in stable
@@ -329,13 +350,32 @@ def main():
         maps[name2] = one_map(model, name2, values2, omegas_map, out, quick)
 
     cells = res.labels.size
-    by = {(r[0], r[1]): r for r in noise_rows}
     drift = (
-        f" From {horizons[0]} to {horizons[-1]} periods at the paper's noise the fractions go "
-        f"{by[('x 1', horizons[0])][2].split(' -> ')[1]} -> {by[('x 1', horizons[-1])][2].split(' -> ')[1]} "
-        f"({res.attractors[stable[0]].label}): they are still drifting."
+        f" Between {horizons[0]} and {horizons[-1]} periods (the same runs, sampled twice) "
+        f"{later[1.0]} of the {cells} cells change their label at the paper's noise and "
+        f"{later[5.0]} at five times it."
         if len(horizons) > 1
         else ""
+    )
+    edge = boundary(clean)
+    loser = min(stable, key=lambda i: (final[5.0] == i).mean() - (clean == i).mean())
+    winner = max(stable, key=lambda i: (final[5.0] == i).mean() - (clean == i).mean())
+    noise_text = (
+        f"Of the cells that moved at the paper's noise, {edge[moved_cells[1.0]].mean():.0%} lie on "
+        f"the clean basin boundary (a neighbour in the grid with another label), against "
+        f"{edge.mean():.0%} of all cells: "
+        + (
+            "the moves concentrate where a transient starts near the saddle's stable manifold, "
+            "and the perturbations decide on which side of it the state ends. "
+            if edge[moved_cells[1.0]].mean() > edge.mean() + 0.05
+            else "no more than at random; on this grid the basins' interleaved bands are about "
+            "as fine as a cell, so every cell starts near the boundary and the perturbations "
+            "during its transient decide on which side of the saddle's stable manifold it ends. "
+        )
+        + f"At five times the noise {res.attractors[loser].label} keeps "
+        f"{(final[5.0] == loser).mean():.1%} of the grid (clean {(clean == loser).mean():.1%}) "
+        f"and {res.attractors[winner].label} {(final[5.0] == winner).mean():.1%}: the kicks carry "
+        f"states out of {res.attractors[loser].label} over the saddle."
     )
     first, last = results[omegas[0]], results[omegas[-1]]
     trend = (
@@ -393,12 +433,7 @@ third of their distance; else unlabelled: still on its way, or kicked far from b
 
 Without noise (the first row: the same integration and labelling, every period's parameters the
 clean ones) no cell moves, so every move in the other rows is the perturbations' doing.{drift}
-They do more than blur the boundary: they move cells from one attractor to the other. With noise the
-basins of the clean system are no longer invariant: a state near one attractor is kicked,
-period after period, across the saddle's stable manifold (noise-induced escape), at a rate that
-depends on the attractor's depth, so what the noisy fractions measure is the way to the
-stationary distribution over the two responses, not a basin. The table shows which response
-the noise favours at this Omega and by how much.
+{noise_text}
 
 ## Two-parameter maps with the continuation's curves
 """

@@ -79,13 +79,16 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from gearctl import limits
 from gearctl.errors import InputError, NumericalError
 from gearctl.results import _REGISTRY, Result
+
+if TYPE_CHECKING:
+    from gearctl.bifurcation.curves import Curves
 
 STARTS = ("fresh", "follow")
 """Values of ``start``: every cell from ``x0``, or carry the state along each row."""
@@ -518,7 +521,7 @@ def map_curves(
     samples: int | None = None,
     steps_per_period: int = 256,
     progress: Callable[[int, int], None] | None = None,
-):
+) -> Curves:
     r"""The fold (LP) and period-doubling (PD) curves of the period-1 branch over a map's plane.
 
     The period-1 branch in ``param`` is continued over the map's range (from its last value

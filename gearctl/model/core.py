@@ -513,7 +513,8 @@ class Model:
         x = np.asarray(x0, dtype=float).ravel()
         if x.size != n or not np.all(np.isfinite(x)):
             raise InputError(
-                f"x0: expected {n} finite numbers ({', '.join(self.state_names)}), got {list(x0)!r}"
+                f"x0: expected {n} finite numbers ({', '.join(self.state_names)}), got "
+                f"[{', '.join(f'{v:g}' for v in x)}]"
             )
         return x
 

@@ -169,13 +169,15 @@ class Checkpoint:
             if not resume and records:
                 raise InputError(
                     f"checkpoint: {self.path} holds {len(records)} finished records of another run "
-                    "(refused, not replaced): pass resume=True to continue it or another checkpoint="
+                    "(refused, not replaced): continue it with resume=True (--resume) or write "
+                    "elsewhere (another checkpoint=, --out)"
                 )
             if resume and old is not None and old != new:
                 what = ", ".join(_differences(old, new)) or "header"
                 raise InputError(
                     f"resume: {self.path} holds a different {self.TAG} ({what} differ); "
-                    "pass another checkpoint= or resume=False"
+                    "write elsewhere (another checkpoint=, --out) or start over (resume=False, "
+                    "no --resume)"
                 )
             if resume and old is not None:
                 for n, _, r in records:
