@@ -191,6 +191,36 @@ def test_duffing_basins_against_scipy(duffing_basins):
     np.testing.assert_allclose(sorted_mu(s.multipliers), sad, rtol=1e-7, atol=0)
 
 
+def test_grid_layout_and_shared_state(duffing):
+    # the grid in the other order: the labels transposed
+    r = basins(duffing, grid=(("v", VS), ("x", XS)))
+    np.testing.assert_array_equal(r.labels, basins(duffing, grid=(("x", XS), ("v", VS))).labels.T)
+    # a third state z' = -a z + x shared by every cell (x0); the grid states take the cells'
+    # values. Steady state z = Re(Z e^{iWt}), Z = X / (a + iW); multipliers also exp(-a T)
+    W, z, F, a = *LIN.values(), 0.5
+    model = model_from_dict(
+        {
+            "name": "filtered",
+            "period": "2*pi/W",
+            "output": "x",
+            "states": [{"name": "x"}, {"name": "v"}, {"name": "z"}],
+            "parameters": [{"name": k, "default": v} for k, v in {**LIN, "a": a}.items()],
+            "equations": {"x": "v", "v": "F*cos(W*t) - 2*zeta*v - x", "z": "-a*z + x"},
+        }
+    )
+    r = basins(model, grid=(("v", [-1.0, 1.0]), ("x", [0.0, 2.0])), x0=[9.0, 9.0, 0.7])
+    np.testing.assert_array_equal(r.x0, [9.0, 9.0, 0.7])
+    (att,) = r.attractors
+    X = F / (1 - W**2 + 2j * z * W)
+    Z = X / (a + 1j * W)
+    np.testing.assert_allclose(att.state0, [X.real, (1j * W * X).real, Z.real], rtol=0, atol=1e-8)
+    lam = np.array([-z - 1j * np.sqrt(1 - z**2), -z + 1j * np.sqrt(1 - z**2), -a])
+    mu = np.exp(lam * 2 * np.pi / W)
+    np.testing.assert_allclose(sorted_mu(att.multipliers), sorted_mu(mu), rtol=0, atol=1e-8)
+    with pytest.raises(InputError, match="x0: expected 3 finite numbers"):
+        basins(model, grid=(("v", [-1.0, 1.0]), ("x", [0.0, 2.0])), x0=[0.0, 0.0])
+
+
 def test_attractors_from_starts(duffing):
     # starts inside the wells (E < 0): known without integration
     starts = [[0.5, 0.1], [-0.7, 0.2], [1.3, -0.3], [0.9, 0.0]]
