@@ -237,6 +237,8 @@ def test_attractors_from_starts(duffing):
         attractors(duffing, starts=[[0.0, np.nan]])
     with pytest.raises(InputError, match="box"):
         attractors(duffing, starts=4, box=[[-1, 1]])
+    with limits.override(basin_cells=3), pytest.raises(InputError, match="basin_cells"):
+        attractors(duffing, starts=starts)
 
 
 def test_cycle_of_a_converging_cell_is_its_orbit(linear):
