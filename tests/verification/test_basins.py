@@ -405,8 +405,8 @@ def test_workers_resume_and_dask_identical(wang, wang_basins, tmp_path):
     third = basins(wang, WANG, checkpoint=path, resume=True, **args)
     assert (third.reused, third.computed) == (525, 0)
     same_result(wang_basins, third)
-    # another run's checkpoint is refused
-    with pytest.raises(InputError):
+    # another run's checkpoint is refused, naming what differs
+    with pytest.raises(InputError, match=r"holds a different basins \(params.Fm differ\)"):
         basins(wang, {**WANG, "Fm": 0.11}, checkpoint=path, resume=True, **args)
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
