@@ -100,6 +100,23 @@ def test_linear_oscillator_one_attractor_everywhere(linear_basins):
     assert a.lyapunov == pytest.approx(-z, rel=1e-6)  # ln|mu| / T
 
 
+def test_undamped_incommensurate_oscillator_is_quasi_periodic(linear):
+    # zeta = 0, W = sqrt(2): x = X cos(W t) + a free rotation at frequency 1, X = F / (1 - W^2);
+    # at t = kT each cell's section points lie on the circle (x - X)^2 + v^2 = r0^2 of its start
+    W, F = 2**0.5, LIN["F"]
+    xs, vs = [-1.0, 0.5, 1.0], [0.0, 1.0]
+    r = basins(linear, {"zeta": 0.0, "W": W}, grid=(("x", xs), ("v", vs)), transient=16, periods=64)
+    (a,) = r.attractors
+    assert (a.label, a.kind, a.period, a.cells) == ("Q-a", "quasi-periodic", None, 6)
+    assert abs(a.lyapunov) < 1e-6 and (r.periods_run == 16 + 64).all()
+    X = F / (1 - W**2)
+    radius = np.hypot(a.samples[0] - X, a.samples[1]).reshape(6, 64)  # 64 per cell, in order
+    Xg, Vg = np.meshgrid(xs, vs)  # the cells in the labels' (row-major) order
+    start = np.hypot(Xg - X, Vg).reshape(6, 1)
+    # RK4 (144 steps per period) loses 1.7e-7 of the radius over the 80 periods (measured)
+    np.testing.assert_allclose(radius, np.repeat(start, 64, axis=1), rtol=0, atol=1e-6)
+
+
 # -- the unforced bistable Duffing oscillator: x'' + 2 zeta x' - x + x^3 = A cos(W t), A = 0 -------
 ZETA = 0.15
 DUF = {"W": 1.0, "zeta": ZETA, "A": 0.0}
