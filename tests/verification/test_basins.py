@@ -2,11 +2,13 @@
 an independent SciPy integration and shooting.
 
 The forced linear oscillator (one attractor everywhere, its steady state and multipliers in
-closed form); the unforced bistable Duffing oscillator, whose basins are separated by the stable
-manifold of the saddle, cell by cell against ``solve_ivp``; ``wang2017`` where two period-1
-responses coexist, against :func:`gearctl.find_orbit` and ``solve_ivp``; identical labels with
-2 threads, after an interruption and on a dask cluster; per-cell stopping, divergence and
-cells that settled on nothing; bad input.
+closed form; undamped at an incommensurate frequency, one quasi-periodic attractor on the
+closed-form circles); the unforced bistable Duffing oscillator, whose basins are separated by
+the stable manifold of the saddle, cell by cell against ``solve_ivp``; ``wang2017`` where two
+period-1 or two period-2 responses coexist, against :func:`gearctl.find_orbit` and
+``solve_ivp``, and where it is chaotic, its section points and largest exponent against
+``solve_ivp`` and Benettin's QR; identical results with 2 threads, after an interruption and on
+a dask cluster; per-cell stopping, divergence and cells that settled on nothing; bad input.
 """
 
 import json
@@ -50,13 +52,9 @@ def same_result(a: BasinResult, b: BasinResult) -> None:
     np.testing.assert_array_equal(a.periods_run, b.periods_run)
     assert [x.label for x in a.attractors] == [y.label for y in b.attractors]
     for x, y in zip(a.attractors, b.attractors):
-        assert (x.kind, x.period, x.fraction, x.cells, x.stable) == (
-            y.kind,
-            y.period,
-            y.fraction,
-            y.cells,
-            y.stable,
-        )
+        assert (x.kind, x.period, x.fraction, x.cells, x.stable, x.lyapunov, x.message) == (
+            y.kind, y.period, y.fraction, y.cells, y.stable, y.lyapunov, y.message,
+        )  # fmt: skip
         np.testing.assert_array_equal(x.state0, y.state0)
         np.testing.assert_array_equal(x.multipliers, y.multipliers)
         np.testing.assert_array_equal(x.samples, y.samples)
