@@ -2,11 +2,13 @@
 an independent SciPy integration and shooting.
 
 The forced linear oscillator (one attractor everywhere, its steady state and multipliers in
-closed form); the unforced bistable Duffing oscillator, whose basins are separated by the stable
-manifold of the saddle, cell by cell against ``solve_ivp``; ``wang2017`` where two period-1
-responses coexist, against :func:`gearctl.find_orbit` and ``solve_ivp``; identical labels with
-2 threads, after an interruption and on a dask cluster; per-cell stopping, divergence and
-cells that settled on nothing; bad input.
+closed form; undamped at an incommensurate frequency, one quasi-periodic attractor on the
+closed-form circles); the unforced bistable Duffing oscillator, whose basins are separated by
+the stable manifold of the saddle, cell by cell against ``solve_ivp``; ``wang2017`` where two
+period-1 or two period-2 responses coexist, against :func:`gearctl.find_orbit` and
+``solve_ivp``, and where it is chaotic, its section points and largest exponent against
+``solve_ivp`` and Benettin's QR; identical results with 2 threads, after an interruption and on
+a dask cluster; per-cell stopping, divergence and cells that settled on nothing; bad input.
 """
 
 import json
@@ -50,13 +52,9 @@ def same_result(a: BasinResult, b: BasinResult) -> None:
     np.testing.assert_array_equal(a.periods_run, b.periods_run)
     assert [x.label for x in a.attractors] == [y.label for y in b.attractors]
     for x, y in zip(a.attractors, b.attractors):
-        assert (x.kind, x.period, x.fraction, x.cells, x.stable) == (
-            y.kind,
-            y.period,
-            y.fraction,
-            y.cells,
-            y.stable,
-        )
+        assert (x.kind, x.period, x.fraction, x.cells, x.stable, x.lyapunov, x.message) == (
+            y.kind, y.period, y.fraction, y.cells, y.stable, y.lyapunov, y.message,
+        )  # fmt: skip
         np.testing.assert_array_equal(x.state0, y.state0)
         np.testing.assert_array_equal(x.multipliers, y.multipliers)
         np.testing.assert_array_equal(x.samples, y.samples)
@@ -98,6 +96,23 @@ def test_linear_oscillator_one_attractor_everywhere(linear_basins):
     mu = np.exp(lam * 2 * np.pi / W)
     np.testing.assert_allclose(sorted_mu(a.multipliers), sorted_mu(mu), rtol=0, atol=1e-8)  # 3e-9
     assert a.lyapunov == pytest.approx(-z, rel=1e-6)  # ln|mu| / T
+
+
+def test_undamped_incommensurate_oscillator_is_quasi_periodic(linear):
+    # zeta = 0, W = sqrt(2): x = X cos(W t) + a free rotation at frequency 1, X = F / (1 - W^2);
+    # at t = kT each cell's section points lie on the circle (x - X)^2 + v^2 = r0^2 of its start
+    W, F = 2**0.5, LIN["F"]
+    xs, vs = [-1.0, 0.5, 1.0], [0.0, 1.0]
+    r = basins(linear, {"zeta": 0.0, "W": W}, grid=(("x", xs), ("v", vs)), transient=16, periods=64)
+    (a,) = r.attractors
+    assert (a.label, a.kind, a.period, a.cells) == ("Q-a", "quasi-periodic", None, 6)
+    assert abs(a.lyapunov) < 1e-6 and (r.periods_run == 16 + 64).all()
+    X = F / (1 - W**2)
+    radius = np.hypot(a.samples[0] - X, a.samples[1]).reshape(6, 64)  # 64 per cell, in order
+    Xg, Vg = np.meshgrid(xs, vs)  # the cells in the labels' (row-major) order
+    start = np.hypot(Xg - X, Vg).reshape(6, 1)
+    # RK4 (144 steps per period) loses 1.7e-7 of the radius over the 80 periods (measured)
+    np.testing.assert_allclose(radius, np.repeat(start, 64, axis=1), rtol=0, atol=1e-6)
 
 
 # -- the unforced bistable Duffing oscillator: x'' + 2 zeta x' - x + x^3 = A cos(W t), A = 0 -------
@@ -191,6 +206,36 @@ def test_duffing_basins_against_scipy(duffing_basins):
     np.testing.assert_allclose(sorted_mu(s.multipliers), sad, rtol=1e-7, atol=0)
 
 
+def test_grid_layout_and_shared_state(duffing):
+    # the grid in the other order: the labels transposed
+    r = basins(duffing, grid=(("v", VS), ("x", XS)))
+    np.testing.assert_array_equal(r.labels, basins(duffing, grid=(("x", XS), ("v", VS))).labels.T)
+    # a third state z' = -a z + x shared by every cell (x0); the grid states take the cells'
+    # values. Steady state z = Re(Z e^{iWt}), Z = X / (a + iW); multipliers also exp(-a T)
+    W, z, F, a = *LIN.values(), 0.5
+    model = model_from_dict(
+        {
+            "name": "filtered",
+            "period": "2*pi/W",
+            "output": "x",
+            "states": [{"name": "x"}, {"name": "v"}, {"name": "z"}],
+            "parameters": [{"name": k, "default": v} for k, v in {**LIN, "a": a}.items()],
+            "equations": {"x": "v", "v": "F*cos(W*t) - 2*zeta*v - x", "z": "-a*z + x"},
+        }
+    )
+    r = basins(model, grid=(("v", [-1.0, 1.0]), ("x", [0.0, 2.0])), x0=[9.0, 9.0, 0.7])
+    np.testing.assert_array_equal(r.x0, [9.0, 9.0, 0.7])
+    (att,) = r.attractors
+    X = F / (1 - W**2 + 2j * z * W)
+    Z = X / (a + 1j * W)
+    np.testing.assert_allclose(att.state0, [X.real, (1j * W * X).real, Z.real], rtol=0, atol=1e-8)
+    lam = np.array([-z - 1j * np.sqrt(1 - z**2), -z + 1j * np.sqrt(1 - z**2), -a])
+    mu = np.exp(lam * 2 * np.pi / W)
+    np.testing.assert_allclose(sorted_mu(att.multipliers), sorted_mu(mu), rtol=0, atol=1e-8)
+    with pytest.raises(InputError, match="x0: expected 3 finite numbers"):
+        basins(model, grid=(("v", [-1.0, 1.0]), ("x", [0.0, 2.0])), x0=[0.0, 0.0])
+
+
 def test_attractors_from_starts(duffing):
     # starts inside the wells (E < 0): known without integration
     starts = [[0.5, 0.1], [-0.7, 0.2], [1.3, -0.3], [0.9, 0.0]]
@@ -207,6 +252,8 @@ def test_attractors_from_starts(duffing):
         attractors(duffing, starts=[[0.0, np.nan]])
     with pytest.raises(InputError, match="box"):
         attractors(duffing, starts=4, box=[[-1, 1]])
+    with limits.override(basin_cells=3), pytest.raises(InputError, match="basin_cells"):
+        attractors(duffing, starts=starts)
 
 
 def test_cycle_of_a_converging_cell_is_its_orbit(linear):
@@ -373,8 +420,8 @@ def test_workers_resume_and_dask_identical(wang, wang_basins, tmp_path):
     third = basins(wang, WANG, checkpoint=path, resume=True, **args)
     assert (third.reused, third.computed) == (525, 0)
     same_result(wang_basins, third)
-    # another run's checkpoint is refused
-    with pytest.raises(InputError):
+    # another run's checkpoint is refused, naming what differs
+    with pytest.raises(InputError, match=r"holds a different basins \(params.Fm differ\)"):
         basins(wang, {**WANG, "Fm": 0.11}, checkpoint=path, resume=True, **args)
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
