@@ -298,12 +298,13 @@ def main():
 
     # the perturbations
     horizons = (100,) if quick else (100, 300)
-    noise_rows, later, moved_cells, final = [], {}, {}, {}
+    noise_rows, later, moved_cells, final, hop = [], {}, {}, {}, {}
     stable = [i for i, a in enumerate(res.attractors) if a.stable]
     clean = res.labels
     for scale in (0.0, 1.0, 5.0):
         labs = noisy_labels(model, res, scale, horizons)
         later[scale] = int((labs[0] != labs[-1]).sum())
+        hop[scale] = max(abs((labs[0] == i).mean() - (labs[-1] == i).mean()) for i in stable)
         moved_cells[scale] = (labs[-1] != clean) & (labs[-1] >= 0) & (clean >= 0)
         final[scale] = labs[-1]
         if scale == 1.0:
@@ -353,7 +354,14 @@ def main():
     drift = (
         f" Between {horizons[0]} and {horizons[-1]} periods (the same runs, sampled twice) "
         f"{later[1.0]} of the {cells} cells change their label at the paper's noise and "
-        f"{later[5.0]} at five times it."
+        f"{later[5.0]} at five times it, while the fractions change by at most "
+        f"{hop[1.0]:.3f} and {hop[5.0]:.3f}"
+        + (
+            ": the cells keep hopping between the two responses both ways, at rates that "
+            "balance, so the noisy fractions describe a stationary mixture, not basins."
+            if later[1.0] > 0.02 * cells and hop[1.0] < 0.02
+            else "."
+        )
         if len(horizons) > 1
         else ""
     )
@@ -459,13 +467,20 @@ continuation agree). Worst: **{max(off) if off else float("nan"):.1f}** steps.
 {markdown_table([name2, "leaves P1 at Omega", "to", "nearest curve", "distance (steps)"], trows)}
 """
         )
+    far = [r for _, (*_, trows, _) in maps.items() for r in trows if float(r[4]) > 1.5]
+    far_targets = sorted({r[2] for r in far})
     sections.append(
-        """Where a row leaves period 1 more than a step away from the nearest curve, the fresh start
-from rest has landed on a coexisting response before the branch loses stability (the
-hysteresis of the folds), which the basin pictures above show: below the upper fold the rest state lies in one of two
-basins, and which one depends on Omega; with `--start follow` (a slow sweep up Omega) the
-row tracks the branch instead.
-"""
+        "Rows that leave period 1 more than 1.5 grid steps from a period-doubling curve: "
+        + (
+            f"{len(far)}, every one of them for {', '.join(far_targets)}: a response that does "
+            "not bifurcate from the period-1 branch (no period doubling of it gives an odd "
+            "period) but "
+            "coexists with it; the fresh start from rest lands in its "
+            "basin while the period-1 orbit is still stable, as at the folds above."
+            if far and all(t[1:].isdigit() and int(t[1:]) % 2 for t in far_targets)
+            else f"{len(far)} ({', '.join(r[0] for r in far) or 'none'})."
+        )
+        + "\n"
     )
     write(out, "global_dynamics", "\n".join(sections))
 

@@ -168,7 +168,7 @@ class Checkpoint:
             old, records = _read(self.path, self.TAG, self.FIELDS)
             if not resume and records:
                 raise InputError(
-                    f"checkpoint: {self.path} holds {len(records)} finished records of another run "
+                    f"checkpoint: {self.path} holds {len(records)} finished records "
                     "(refused, not replaced): continue it with resume=True (--resume) or write "
                     "elsewhere (another checkpoint=, --out)"
                 )

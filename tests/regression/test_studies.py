@@ -44,6 +44,24 @@ def continuation(md):
     assert 3.5 < order < 4.5, row
 
 
+def global_dynamics(md):
+    # no published value: against the shooting continuation and the two-parameter curves. Every
+    # stable period-1 orbit of the branch between the folds is a basin's attractor, with its DTE max
+    counts = [r for r in _rows(md, "0.65") if len(r) > 4 and r[1] == "**count**"]
+    assert counts, md[:2000]
+    for r in counts:
+        found, branch = int(r[2].split()[0]), int(r[4].split()[1])
+        assert found == branch == 2, r
+    m = re.search(r"worst difference \*\*([\d.e+-]+)\*\*", md)
+    assert m and float(m.group(1)) < 1e-3, m
+    # the noisy labelling without noise moves no cell
+    clean = _rows(md, "x 0")[0]
+    assert clean[4].endswith(": 0") and ": 0," in clean[4] and clean[5] == "0", clean
+    # each map row that doubles its period does so at the PD curve, within a grid step
+    near = [r for r in _rows(md, "0.02") + _rows(md, "0.1") if len(r) == 5 and r[2] == "P2"]
+    assert near and all(float(r[4]) <= 1.0 for r in near), near
+
+
 def harmonic_balance(md):
     # no published value: against shooting on the exact dead zone. HB reaches shooting's special
     # points to 1e-4 at a moderate H, its orbit error falls algebraically (the kink: H^-2 in v, H^-3
@@ -117,6 +135,7 @@ CHECKS = {
     for f in (
         chaos_control,
         continuation,
+        global_dynamics,
         harmonic_balance,
         integrator_accuracy,
         mesh_stiffness,

@@ -102,7 +102,7 @@ def test_a_new_run_refuses_a_checkpoint_with_finished_records(wang, tmp_path):
     path = tmp_path / "sweep.jsonl"
     sweep(wang, "Omega", VALUES, checkpoint=path, **TINY)
     before = path.read_bytes()
-    with pytest.raises(InputError, match=r"holds 3 finished records of another run") as err:
+    with pytest.raises(InputError, match=r"holds 3 finished records \(refused") as err:
         sweep(wang, "Omega", VALUES, checkpoint=path, transient=5, periods=4)
     assert "resume=True" in _one_line(err) and "not replaced" in str(err.value)
     assert path.read_bytes() == before  # untouched
