@@ -1006,7 +1006,9 @@ def basins_section(model, params, out) -> Section:
         f"{html.escape(n2)} in [{v2[0]:.3g}, {v2[-1]:.3g}] (phase 0) was integrated until it "
         f"settled, and labelled by its attractor (periodic ones refined by shooting), in "
         f"{res.elapsed_s:.2f} s (<code>gearctl basins</code>; Nusse &amp; Yorke 1998).</p>"
-        + _table(rows, ["attractor", "kind", "period", "state at phase 0", "multipliers", "fraction"])
+        + _table(
+            rows, ["attractor", "kind", "period", "state at phase 0", "multipliers", "fraction"]
+        )
         + _figure(
             "basins.png",
             "Basins of attraction: one colour per attractor, its Poincaré points marked",

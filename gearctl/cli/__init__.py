@@ -61,9 +61,24 @@ MAX_ERROR = 300
 """Longest error line printed (CasADi's messages run over several long lines)."""
 
 
+IN_CLI_TERMS = (
+    (
+        "pass resume=True to continue it or another checkpoint=",
+        "continue it with --resume or write to another --out",
+    ),
+    (
+        "pass another checkpoint= or resume=False",
+        "write to another --out, or delete it to start over",
+    ),
+)
+"""The library's advice in Python terms (the checkpoints' refusals), as the command line says it."""
+
+
 def _line(exc):
-    """``exc`` as one line of at most :data:`MAX_ERROR` characters."""
+    """``exc`` as one line of at most :data:`MAX_ERROR` characters, advice in command-line terms."""
     text = " ".join(str(exc).split()) or type(exc).__name__
+    for python, cli in IN_CLI_TERMS:
+        text = text.replace(python, cli)
     return text if len(text) <= MAX_ERROR else text[: MAX_ERROR - 3] + "..."
 
 

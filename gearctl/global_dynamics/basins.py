@@ -66,7 +66,7 @@ class _Setup:
     @classmethod
     def build(
         cls, model, params, u, transient, periods, steps, max_period, period_tol, match_tol,
-        chaos_tol, chunk=CHUNK,
+        capture_tol, chaos_tol, chunk=CHUNK,
     ) -> _Setup:  # fmt: skip
         p = model.parameter_values(params)
         uv = vector("u", u, len(model.inputs))
@@ -78,6 +78,7 @@ class _Setup:
             "max_period": whole("max_period", max_period, 1),
             "period_tol": _positive("period_tol", period_tol),
             "match_tol": _positive("match_tol", match_tol),
+            "capture_tol": _positive("capture_tol", capture_tol),
             "chaos_tol": _positive("chaos_tol", chaos_tol),
             "chunk": whole("chunk", chunk, 1),
         }
@@ -147,6 +148,7 @@ def basins(
     max_period: int = 32,
     period_tol: float = 1e-6,
     match_tol: float = 1e-5,
+    capture_tol: float = 1e-2,
     chaos_tol: float = 2e-3,
     progress: Callable[[int, int], None] | None = None,
 ) -> BasinResult:
@@ -188,6 +190,10 @@ def basins(
     match_tol : float
         Relative tolerance of a match with a catalogued attractor
         (:mod:`~gearctl.global_dynamics.identify`).
+    capture_tol : float
+        Relative distance within which a cell converging to a stable catalogued attractor is
+        captured by it (:mod:`~gearctl.global_dynamics.identify`: at two consecutive tests,
+        the distance shrinking by half).
     chaos_tol : float
         Threshold on the largest exponent (:func:`gearctl.sweeps.classify_response`).
     progress : callable, optional
@@ -216,7 +222,7 @@ def basins(
     workers = whole("workers", workers, 1)
     setup = _Setup.build(
         model, params, u, transient, periods, steps_per_period, max_period, period_tol,
-        match_tol, chaos_tol,
+        match_tol, capture_tol, chaos_tol,
     )  # fmt: skip
     base = model.state_vector(np.zeros(len(model.states)) if x0 is None else x0)
     i1, i2 = model.state_names.index(n1), model.state_names.index(n2)

@@ -161,6 +161,7 @@ def attractors(
     max_period: int = 32,
     period_tol: float = 1e-6,
     match_tol: float = 1e-5,
+    capture_tol: float = 1e-2,
     chaos_tol: float = 2e-3,
     workers: int = 1,
     scheduler=None,
@@ -195,6 +196,10 @@ def attractors(
         Relative tolerance of the recurrence (:func:`gearctl.sweeps.detect_period`).
     match_tol : float
         Relative tolerance of a match with a catalogued attractor.
+    capture_tol : float
+        Relative distance within which a cell converging to a stable catalogued attractor is
+        captured by it (:mod:`~gearctl.global_dynamics.identify`: at two consecutive tests,
+        the distance shrinking by half).
     chaos_tol : float
         Threshold on the largest exponent (:func:`gearctl.sweeps.classify_response`).
     workers : int
@@ -232,7 +237,7 @@ def attractors(
         limits.check("basin_cells", "starts", len(X0))
     setup = _Setup.build(
         model, params, u, transient, periods, steps_per_period, max_period, period_tol,
-        match_tol, chaos_tol,
+        match_tol, capture_tol, chaos_tol,
     )  # fmt: skip
     from gearctl.sweeps.executor import make_executor
 

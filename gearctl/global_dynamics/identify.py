@@ -12,6 +12,12 @@ Periodic attractors
     :func:`gearctl.find_orbit` with that point as the guess and ``multiple=n``, into the exact
     orbit with its Floquet multipliers. A cell stops as soon as its sample lies within
     ``match_tol`` of a point of a *stable* catalogued orbit: it is inside that orbit's basin.
+    It also stops when it is *captured*: within ``capture_tol`` of the same stable orbit at two
+    consecutive tests, the second distance at most :data:`CONTRACTION` times the first -- it is
+    inside the orbit's contracting neighbourhood and converging to it as its multipliers say
+    (:math:`|\mu|^{k}` over the :math:`k` periods between the tests), so the
+    :math:`\log(\mathrm{capture\_tol}/\mathrm{match\_tol}) / \log(1/|\mu|)` periods it
+    would take to reach ``match_tol`` are not integrated.
 
 Non-periodic attractors
     A cell not settled after the transient is integrated ``periods`` more periods with the
@@ -29,6 +35,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gearctl.errors import GearctlError
+
+CONTRACTION = 0.5
+"""A captured cell's distance to its attractor must shrink at least by this factor between two tests."""
 
 
 @dataclass
@@ -221,6 +230,29 @@ class Catalogue:
             self.entries[index] = entry
         self._index()
 
+    def nearest(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r"""The stable periodic attractor nearest each state, and the relative distance to it.
+
+        Parameters
+        ----------
+        X : ndarray, shape (cells, n_states)
+            States at :math:`t = 0 \bmod T`.
+
+        Returns
+        -------
+        owner : ndarray of int, shape (cells,)
+            Entry index of the nearest point of a stable catalogued orbit (-1: none known).
+        distance : ndarray, shape (cells,)
+            :math:`\|x - a\|_\infty / \max(1, \|a\|_\infty)` to that point :math:`a`
+            (infinite where none is known).
+        """
+        if not len(self._stable_points) or not len(X):
+            return np.full(len(X), -1, int), np.full(len(X), np.inf)
+        d = np.abs(X[:, None, :] - self._stable_points[None, :, :]).max(axis=2)
+        near = d.argmin(axis=1)
+        scale = np.maximum(1.0, np.abs(self._stable_points[near]).max(axis=1))
+        return self._stable_owner[near], d[np.arange(len(X)), near] / scale
+
     def match(self, X: np.ndarray) -> np.ndarray:
         """The stable periodic attractor each state lies on, to ``match_tol``.
 
@@ -234,15 +266,8 @@ class Catalogue:
         ndarray of int, shape (cells,)
             Entry index, -1 where none is that close.
         """
-        out = np.full(len(X), -1, int)
-        if not len(self._stable_points) or not len(X):
-            return out
-        d = np.abs(X[:, None, :] - self._stable_points[None, :, :]).max(axis=2)
-        near = d.argmin(axis=1)
-        scale = self.match_tol * np.maximum(1.0, np.abs(self._stable_points[near]).max(axis=1))
-        hit = d[np.arange(len(X)), near] <= scale
-        out[hit] = self._stable_owner[near[hit]]
-        return out
+        owner, distance = self.nearest(X)
+        return np.where(distance <= self.match_tol, owner, -1)
 
     def cycle(self, cycle: np.ndarray) -> int:
         """The entry of a periodic cycle met by a cell: a catalogued one, or a new one refined by shooting.

@@ -7,7 +7,9 @@ threads or dask tasks). After every call, for the cells still open:
 1. a cell that diverged (:func:`~gearctl.global_dynamics.cells.diverged`) is labelled
    divergent;
 2. a cell whose last sample lies on a stable catalogued periodic attractor (to
-   ``match_tol``, :meth:`~gearctl.global_dynamics.identify.Catalogue.match`) takes its label;
+   ``match_tol``), or has been captured by one (within ``capture_tol`` of it at two
+   consecutive tests, the distance shrinking by :data:`~gearctl.global_dynamics.identify.CONTRACTION`;
+   :mod:`~gearctl.global_dynamics.identify`), takes its label;
 3. a cell whose samples repeat every :math:`n \le` ``max_period`` periods
    (:func:`~gearctl.global_dynamics.cells.recurrence`) gives a cycle, merged with the
    catalogue or refined by shooting into a new attractor.
@@ -24,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from gearctl.global_dynamics.cells import diverged, recurrence, running_away
-from gearctl.global_dynamics.identify import Catalogue
+from gearctl.global_dynamics.identify import CONTRACTION, Catalogue
 from gearctl.sweeps.analysis import classify_response, detect_period, lyapunov_spectrum
 
 NOT_SETTLED = -1
@@ -49,7 +51,8 @@ def settle(
     u : ndarray, shape (n_inputs,)
         The inputs.
     options : dict
-        ``transient``, ``periods``, ``chunk``, ``max_period``, ``period_tol``, ``chaos_tol``.
+        ``transient``, ``periods``, ``chunk``, ``max_period``, ``period_tol``, ``capture_tol``,
+        ``chaos_tol``.
 
     Returns
     -------
@@ -66,6 +69,8 @@ def settle(
     history = np.full((cells, H, n), np.nan)
     open_ = np.arange(cells)
     x = np.asarray(X0, float).copy()
+    near = np.full(cells, -1, int)  # the nearest stable attractor at the last test
+    dist = np.full(cells, np.inf)  # and the distance to it
     have = 0
     while open_.size and have < o["transient"]:
         k = int(min(o["chunk"], o["transient"] - have))
@@ -82,7 +87,12 @@ def settle(
         decided |= bad | failed
         live = ~decided
         hit = np.full(open_.size, -1, int)
-        hit[live] = cat.match(x[open_[live]])
+        c = open_[live]
+        owner, d = cat.nearest(x[c])
+        on = d <= cat.match_tol
+        captured = (owner == near[c]) & (d <= o["capture_tol"]) & (d <= CONTRACTION * dist[c])
+        hit[live] = np.where(on | captured, owner, -1)
+        near[c], dist[c] = owner, d
         labels[open_[hit >= 0]] = hit[hit >= 0]
         decided |= hit >= 0
         live = ~decided

@@ -169,15 +169,13 @@ class Checkpoint:
             if not resume and records:
                 raise InputError(
                     f"checkpoint: {self.path} holds {len(records)} finished records "
-                    "(refused, not replaced): continue it with resume=True (--resume) or write "
-                    "elsewhere (another checkpoint=, --out)"
+                    "(refused, not replaced): pass resume=True to continue it or another checkpoint="
                 )
             if resume and old is not None and old != new:
                 what = ", ".join(_differences(old, new)) or "header"
                 raise InputError(
                     f"resume: {self.path} holds a different {self.TAG} ({what} differ); "
-                    "write elsewhere (another checkpoint=, --out) or start over (resume=False, "
-                    "no --resume)"
+                    "pass another checkpoint= or resume=False"
                 )
             if resume and old is not None:
                 for n, _, r in records:
