@@ -30,11 +30,10 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent / "peers"))
-import numba_kernels as nk  # noqa: E402
+from gearctl.global_dynamics import basins
+from gearctl.model.files import load_model
 
-from gearctl.global_dynamics import basins  # noqa: E402
-from gearctl.model.files import load_model  # noqa: E402
+PEERS = Path(__file__).resolve().parent / "peers"
 
 PARAMS = {"zeta": 0.05, "eps": 0.2, "Fm": 0.1, "Fah": 0.1, "b": 1.0, "Omega": 0.7}
 XS, VS = np.linspace(-3, 3, 61), np.linspace(-3, 3, 41)
@@ -46,6 +45,8 @@ def run_gearctl(model):
 
 
 def run_peer(transient, periods):
+    import numba_kernels as nk  # the bench extra (Numba), imported only to run
+
     prm = tuple(PARAMS[k] for k in ("zeta", "eps", "Fm", "Fah", "b"))
     t0 = time.perf_counter()
     r = nk.basins(
@@ -80,6 +81,7 @@ def main():
     )
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
+    sys.path.insert(0, str(PEERS))
     model = load_model("wang2017")
     cells = XS.size * VS.size
     t0 = time.perf_counter()
