@@ -254,6 +254,27 @@ def row_transitions(m, curves):
     return rows, worst
 
 
+def coexisting_p2(model, m, curves, count=3):
+    """Period-2 cells beyond the reach of the PD curves, and the period-1 orbit there (by
+    shooting): when it is stable, the cell's period 2 is a coexisting response, not a doubling."""
+    from gearctl.orbits import find_orbit
+
+    pd = [c.points[:, 1] for c in curves.curves if c.type == "PD" and len(c.points)]
+    top = max((v.max() for v in pd), default=-np.inf)
+    cells = [(j, i) for (j, i), p in np.ndenumerate(m.period) if p == 2 and m.values2[j] > top]
+    rows = []
+    for j, i in [
+        cells[k] for k in np.linspace(0, len(cells) - 1, min(count, len(cells))).astype(int)
+    ]:
+        at = {"Omega": float(m.values[i]), m.param2: float(m.values2[j])}
+        orbit = find_orbit(model, at)
+        mu = np.abs(orbit.floquet.multipliers).max()
+        rows.append(
+            (f"{at['Omega']:.4g}", f"{at[m.param2]:.4g}", f"{mu:.4f}", "yes" if mu < 1 else "no")
+        )
+    return top, len(cells), rows
+
+
 def one_map(model, name2, values2, omegas, out, quick):
     t0 = time.perf_counter()
     m = parameter_map(model, ("Omega", omegas), (name2, values2), workers=2)
@@ -265,7 +286,7 @@ def one_map(model, name2, values2, omegas, out, quick):
     plots.save(plots.map_period_plot(m), out / f"global_dynamics_map_{name2}_period.png")
     plots.save(plots.map_lyapunov_plot(m), out / f"global_dynamics_map_{name2}_lyapunov.png")
     rows, worst = row_transitions(m, c)
-    return m, c, t_map, t_curves, rows, worst
+    return m, c, t_map, t_curves, rows, worst, coexisting_p2(model, m, c)
 
 
 def main():
@@ -446,7 +467,19 @@ clean ones) no cell moves, so every move in the other rows is the perturbations'
 ## Two-parameter maps with the continuation's curves
 """
     ]
-    for name2, (m, c, t_map, t_curves, trows, off) in maps.items():
+    for name2, (m, c, t_map, t_curves, trows, off, (top, n2, crows)) in maps.items():
+        stable_p1 = sum(r[3] == "yes" for r in crows)
+        beyond = (
+            f"Beyond the reach of the PD curves ({name2} above {top:.4g}) the map has {n2} "
+            f"period-2 cells. Of {len(crows)} checked, {stable_p1} have a stable period-1 orbit "
+            "(shooting, from the cell's parameters): their period 2 is a coexisting response "
+            f"that the start from rest reaches, not a doubling of the period-1 branch; "
+            f"{len(crows) - stable_p1} an unstable one: there the branch has doubled, and the "
+            "PD curve was not continued that far.\n\n"
+            + markdown_table(["Omega", name2, "period-1 orbit: max |mu|", "stable"], crows)
+            if crows
+            else "Every period-2 cell lies within the reach of the PD curves."
+        )
         classes = ", ".join(f"{k} {v}" for k, v in m.classes().items())
         sections.append(
             f"""### (Omega, {name2})
@@ -465,9 +498,11 @@ nearest curve crossing of that row (distance in grid steps; within one step the 
 continuation agree). Worst: **{max(off) if off else float("nan"):.1f}** steps.
 
 {markdown_table([name2, "leaves P1 at Omega", "to", "nearest curve", "distance (steps)"], trows)}
+
+{beyond}
 """
         )
-    far = [r for _, (*_, trows, _) in maps.items() for r in trows if float(r[4]) > 1.5]
+    far = [r for _, (*_, trows, _, _) in maps.items() for r in trows if float(r[4]) > 1.5]
     far_targets = sorted({r[2] for r in far})
     sections.append(
         "Rows that leave period 1 more than 1.5 grid steps from a period-doubling curve: "
