@@ -175,7 +175,7 @@ def test_second_writer_is_locked_out(tmp_path, capsys):
     "argv",
     [
         ["simulate", "wang2017", "--transient", "0", "--periods", "400000", "--steps", "64"],
-        [*SWEEP[:-1], "0.6:2.4:400", "--transient", "300", "--workers", "2", "--out", "out"],
+        [*SWEEP[:-1], "0.6:2.4:400", "--transient", "3000", "--workers", "2", "--out", "out"],
     ],
     ids=["simulate", "sweep-threads"],
 )
