@@ -712,6 +712,51 @@ def control_section(model, params, out) -> Section:
     return Section(title, body, numbers)
 
 
+def _complexes(values) -> str:
+    """Complex numbers (multipliers) as ``re+imi, ...`` for the tables."""
+    return ", ".join(f"{m.real:.5f}{m.imag:+.5f}i" for m in values)
+
+
+_STUDY = {}
+"""The last report study by :func:`_report_study`'s key: the continuation and basins sections
+of one report share its period-1 branch."""
+
+
+def _report_study(model, params, setup):
+    """The report's period-1 branch (shooting at 128 steps, at most :data:`CONTINUATION_POINTS`
+    points, over ``setup.continuation``), computed once for the sections that read it.
+
+    Raises
+    ------
+    NumericalError
+        When there is no branch (not remembered).
+    """
+    from gearctl.bifurcation.diagram import study
+    from gearctl.bifurcation.options import ContinuationOptions
+    from gearctl.orbits import Shooting
+    from gearctl.sweeps.schedule import model_digest
+
+    key = (
+        model_digest(model),
+        repr(sorted((params or {}).items())),
+        setup.param,
+        tuple(setup.continuation),
+        CONTINUATION_POINTS,
+    )
+    if key not in _STUDY:
+        st = study(
+            model,
+            setup.param,
+            tuple(setup.continuation),
+            params,
+            method=Shooting(steps_per_period=128),
+            options=ContinuationOptions(max_points=CONTINUATION_POINTS),
+        )
+        _STUDY.clear()
+        _STUDY[key] = st
+    return _STUDY[key]
+
+
 def continuation_section(model, params, out) -> Section:
     """The period-1 branch in the report's parameter by continuation, with its folds and period doublings.
 
@@ -730,21 +775,14 @@ def continuation_section(model, params, out) -> Section:
         The section.
     """
     from gearctl import plots
-    from gearctl.bifurcation.diagram import study
     from gearctl.errors import NumericalError
-    from gearctl.orbits import Shooting
 
     setup = report_setup(model, params)
     if setup.param is None:
         return Section("Continuation", "<p>The model has no parameter to continue in.</p>", {})
-    from gearctl.bifurcation.options import ContinuationOptions
-
     name, (start, stop) = setup.param, setup.continuation
-    opts = ContinuationOptions(max_points=CONTINUATION_POINTS)
     try:
-        st = study(
-            model, name, (start, stop), params, method=Shooting(steps_per_period=128), options=opts
-        )
+        st = _report_study(model, params, setup)
     except NumericalError as exc:
         return Section("Continuation", f"<p>No branch: {html.escape(str(exc))}</p>", {})
     br, cut = _bounded(st.branch)
@@ -757,7 +795,7 @@ def continuation_section(model, params, out) -> Section:
             f"{s.value:.8f}",
             f"{s.y_max:.5g}",
             f"{s.precision:.1e}",
-            ", ".join(f"{m.real:.5f}{m.imag:+.5f}i" for m in s.multipliers),
+            _complexes(s.multipliers),
         )
         for s in br.special_points
     ]
@@ -898,17 +936,13 @@ BASIN_GRID = (41, 31)
 
 
 def _coexisting(branch):
-    """The parameter value midway between the first two folds of the branch, with the DTE maxima
-    of its stable orbits there (linear between branch points); None when fewer than two coexist."""
+    """The parameter value midway between the first two consecutive folds of the branch where
+    two stable orbits of it coexist (:meth:`~gearctl.bifurcation.Branch.stable_at`); None
+    when there is none."""
     folds = sorted(s.value for s in branch.special_points if s.type == "LP")
     for lo, hi in zip(folds[:-1], folds[1:]):
         mid = 0.5 * (lo + hi)
-        found = [
-            a
-            for a, b in zip(branch.points[:-1], branch.points[1:])
-            if a.stable and b.stable and (a.value - mid) * (b.value - mid) <= 0
-        ]
-        if len(found) >= 2:
+        if len(branch.stable_at(mid)) >= 2:
             return mid
     return None
 
@@ -918,9 +952,9 @@ def basins_section(model, params, out) -> Section:
 
     The report's period-1 branch (as in :func:`continuation_section`) is searched for two folds
     with two stable orbits between them; midway, :func:`gearctl.basins` labels a
-    :data:`BASIN_GRID` grid of initial states of the first two states (spanning the stable
-    orbits' range twice over on each side) by the attractor each settles on (Nusse & Yorke
-    1998).
+    :data:`BASIN_GRID` grid of initial states of the first two states (three times the range
+    the response from rest visits, :func:`_basin_axis`) by the attractor each settles on
+    (Nusse & Yorke 1998).
 
     Parameters
     ----------
@@ -939,11 +973,8 @@ def basins_section(model, params, out) -> Section:
     import os
 
     from gearctl import plots
-    from gearctl.bifurcation import continuation
-    from gearctl.bifurcation.options import ContinuationOptions
     from gearctl.errors import NumericalError
     from gearctl.global_dynamics import basins
-    from gearctl.orbits import Shooting
 
     title = "Basins of attraction"
     setup = report_setup(model, params)
@@ -951,14 +982,7 @@ def basins_section(model, params, out) -> Section:
         return Section(title, "<p>The model has no parameter to continue in.</p>", {})
     name, (start, stop) = setup.param, setup.continuation
     try:
-        br = continuation(
-            model,
-            name,
-            (start, stop),
-            params,
-            method=Shooting(steps_per_period=128),
-            options=ContinuationOptions(max_points=CONTINUATION_POINTS),
-        )
+        br = _report_study(model, params, setup).branch
     except NumericalError as exc:
         return Section(title, f"<p>No branch: {html.escape(str(exc))}</p>", {})
     value = _coexisting(br)
@@ -985,9 +1009,7 @@ def basins_section(model, params, out) -> Section:
             a.kind,
             a.period if a.period is not None else "-",
             ", ".join(f"{v:.6g}" for v in a.state0),
-            "-"
-            if a.multipliers is None
-            else ", ".join(f"{m.real:.5f}{m.imag:+.5f}i" for m in a.multipliers),
+            "-" if a.multipliers is None else _complexes(a.multipliers),
             f"{a.fraction:.3f}",
         )
         for a in res.attractors

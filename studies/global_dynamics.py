@@ -39,29 +39,13 @@ from gearctl.sweeps.noise import noise_table, perturbed_parameters  # noqa: E402
 # ---------------------------------------------------------------------------------------------
 
 
-def stable_crossings(branch, value):
-    """DTE maxima of the branch's stable orbits at ``value`` (linear between neighbouring points)."""
-    pts = branch.points
-    out = []
-    for a, b in zip(pts[:-1], pts[1:]):
-        if (
-            a.stable
-            and b.stable
-            and (a.value - value) * (b.value - value) <= 0
-            and a.value != b.value
-        ):
-            w = (value - a.value) / (b.value - a.value)
-            out.append((1 - w) * a.y_max + w * b.y_max)
-    return sorted(out)
-
-
 def basin_table(model, branch, omegas, grid, transient):
     """Basins at each Omega, and the agreement of their periodic attractors with the branch."""
     rows, results, worst = [], {}, 0.0
     for om in omegas:
         res = basins(model, {"Omega": om}, grid=grid, transient=transient, workers=2)
         results[om] = res
-        ref = stable_crossings(branch, om)
+        ref = branch.stable_at(om)
         p1 = sorted(
             (a for a in res.attractors if a.kind == "periodic" and a.period == 1 and a.stable),
             key=lambda a: a.orbit.y_range[1],

@@ -289,6 +289,33 @@ class Branch(Result):
         """The continued parameter at every point."""
         return np.array([q.value for q in self.points])
 
+    def stable_at(self, value: float) -> list[float]:
+        r"""The DTE maxima of the branch's stable orbits at ``value`` of the continued parameter.
+
+        Every segment between two consecutive stable points whose values bracket ``value``
+        gives one orbit, its DTE maximum interpolated linearly,
+        :math:`(1 - w)\,y_a + w\,y_b` with :math:`w = (\lambda - \lambda_a)/(\lambda_b -
+        \lambda_a)` (so to the branch's step squared). Two or more: coexisting stable orbits
+        (between two folds).
+
+        Parameters
+        ----------
+        value : float
+            The parameter value.
+
+        Returns
+        -------
+        list of float
+            The interpolated DTE maxima, in increasing order (empty: no stable orbit there).
+        """
+        out = []
+        for a, b in zip(self.points[:-1], self.points[1:]):
+            if a.stable and b.stable and a.value != b.value:
+                if (a.value - value) * (b.value - value) <= 0:
+                    w = (value - a.value) / (b.value - a.value)
+                    out.append((1 - w) * a.y_max + w * b.y_max)
+        return sorted(out)
+
     def summary(self) -> dict[str, Any]:
         """The CLI's JSON fields (``param``, ``branch``, ``special_points``, ``end_reason``).
 

@@ -220,6 +220,13 @@ def test_basins_section_between_wang2017_s_folds(tmp_path):
     for a in res.attractors:
         orbit = find_orbit(model, {"Omega": value}, guess=a.state0)
         assert np.abs(orbit.x[:, 0] - a.state0).max() < 1e-8
+    # the branch's two stable orbits there (interpolated between its points) are these two
+    from gearctl.global_dynamics import attractors
+
+    branch = R._report_study(model, {}, R.report_setup(model)).branch
+    found = attractors(model, {"Omega": value})  # the zero state and 31 Halton starts
+    peaks = sorted(a.orbit.y_range[1] for a in found if a.period == 1 and a.stable)
+    np.testing.assert_allclose(branch.stable_at(value), peaks, atol=1e-3)
 
 
 def test_basins_section_without_coexistence(tmp_path):
