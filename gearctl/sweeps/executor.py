@@ -192,24 +192,24 @@ class LocalExecutor:
 _WORKER_ENGINES = {}
 
 
-def _run_task(data, steps, X0, Pt, Pk, u, workers=1):
-    """One batch of columns on a dask worker: the engine rebuilt from its serialised Functions (once per process)."""
+def _worker_engine(data):
+    """The engine on a dask worker, rebuilt from its serialised Functions once per process."""
     from gearctl.engine import Engine
 
     key = hash(tuple(data[0]))
     if key not in _WORKER_ENGINES:
         _WORKER_ENGINES[key] = Engine.deserialize(data)
-    return run_columns(_WORKER_ENGINES[key], steps, X0, Pt, Pk, u, workers)
+    return _WORKER_ENGINES[key]
+
+
+def _run_task(data, steps, X0, Pt, Pk, u, workers=1):
+    """One batch of columns on a dask worker (:func:`run_columns`)."""
+    return run_columns(_worker_engine(data), steps, X0, Pt, Pk, u, workers)
 
 
 def _samples_task(data, steps, X0, p, u, periods):
     """:func:`run_samples` of one batch of columns on a dask worker."""
-    from gearctl.engine import Engine
-
-    key = hash(tuple(data[0]))
-    if key not in _WORKER_ENGINES:
-        _WORKER_ENGINES[key] = Engine.deserialize(data)
-    return run_samples(_WORKER_ENGINES[key], steps, X0, p, u, periods, 1)
+    return run_samples(_worker_engine(data), steps, X0, p, u, periods, 1)
 
 
 def _lost(exc: BaseException) -> NumericalError:

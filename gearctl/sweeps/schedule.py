@@ -131,14 +131,7 @@ class SweepPlan:
         model.parameter(param)
         if rows is not None:
             rows = cls._rows(model, param, rows, x0)
-        try:
-            vals = np.asarray(values, dtype=float).ravel()
-        except (TypeError, ValueError):
-            raise InputError(f"values: expected numbers, got {values!r}") from None
-        if vals.size == 0:
-            raise InputError("values: no values to sweep")
-        for v in vals:
-            model.parameter(param).check(v)
+        vals = cls._values(model, param, values, "values", "no values to sweep")
         table = noise_table(model, stochastic)
         opts = SweepOptions(stochastic={k: list(v) for k, v in table.items()}, **options)
         base = model.parameter_values({k: v for k, v in (params or {}).items() if k != param})
@@ -149,20 +142,28 @@ class SweepPlan:
         return cls(model, param, vals, base, x0s, opts, table, rows)
 
     @staticmethod
+    def _values(model, name: str, values, arg: str, empty: str) -> np.ndarray:
+        """The values of parameter ``name`` (argument ``arg``) as floats, each in its range."""
+        try:
+            vals = np.asarray(values, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise InputError(f"{arg}: expected numbers, got {values!r}") from None
+        if vals.size == 0:
+            raise InputError(f"{arg}: {empty}")
+        for v in vals:
+            model.parameter(name).check(v)
+        return vals
+
+    @staticmethod
     def _rows(model, param: str, rows, x0) -> tuple[str, np.ndarray]:
         """The checked second parameter and its values."""
         name, values2 = rows
         model.parameter(name)
         if name == param:
             raise InputError(f"param2: {name!r} is the first parameter too; give another one")
-        try:
-            vals = np.asarray(values2, dtype=float).ravel()
-        except (TypeError, ValueError):
-            raise InputError(f"values2: expected numbers, got {values2!r}") from None
-        if vals.size == 0:
-            raise InputError("values2: no values of the second parameter")
-        for v in vals:
-            model.parameter(name).check(v)
+        vals = SweepPlan._values(
+            model, name, values2, "values2", "no values of the second parameter"
+        )
         if x0 is not None and np.ndim(x0) > 1 and len(x0) > 1:
             raise InputError("x0: a two-parameter map starts from one initial state")
         return name, vals
