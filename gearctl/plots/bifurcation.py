@@ -150,6 +150,45 @@ _CURVE_STYLE = {
 }
 
 
+def draw_curves(ax: Axes, curves, lw: float = 1.2, halo: bool = False) -> set[str]:
+    """Draw two-parameter curves of special points (one legend entry per type).
+
+    Parameters
+    ----------
+    ax : Axes
+        Where to draw.
+    curves : sequence of Curve
+        Each with ``type`` and ``points`` (rows of the two parameters).
+    lw : float
+        Line width.
+    halo : bool
+        Underlay each curve with a wider white line (to stand out on a colour map).
+
+    Returns
+    -------
+    set of str
+        The curve types drawn.
+    """
+    seen = set()
+    for c in curves:
+        colour, mark, label = _CURVE_STYLE.get(c.type, ("k", ".-", c.type))
+        pts = np.asarray(c.points, float).reshape(-1, 2)
+        if halo:
+            ax.plot(pts[:, 0], pts[:, 1], mark, color="white", ms=5, lw=3.0, zorder=3)
+        ax.plot(
+            pts[:, 0],
+            pts[:, 1],
+            mark,
+            color=colour,
+            ms=3,
+            lw=lw,
+            label=None if c.type in seen else label,
+            **({"zorder": 4} if halo else {}),
+        )
+        seen.add(c.type)
+    return seen
+
+
 def two_parameter_plot(curves, ax: Axes | None = None) -> Figure:
     """Fold (LP) and period-doubling (PD) curves in the plane of the two parameters.
 
@@ -166,20 +205,7 @@ def two_parameter_plot(curves, ax: Axes | None = None) -> Figure:
         The figure drawn into.
     """
     fig, ax = axes(ax, (6.5, 4.5))
-    seen = set()
-    for c in curves.curves:
-        colour, mark, label = _CURVE_STYLE[c.type]
-        pts = np.array(c.points).reshape(-1, 2)
-        ax.plot(
-            pts[:, 0],
-            pts[:, 1],
-            mark,
-            color=colour,
-            ms=3,
-            lw=1.2,
-            label=None if c.type in seen else label,
-        )
-        seen.add(c.type)
+    seen = draw_curves(ax, curves.curves)
     ax.set_xlabel(curves.param)
     ax.set_ylabel(curves.param2)
     ax.set_title("two-parameter curves of special points", fontsize=10)

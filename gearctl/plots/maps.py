@@ -12,7 +12,7 @@ from matplotlib.colors import CenteredNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from gearctl.plots.bifurcation import _CURVE_STYLE
+from gearctl.plots.bifurcation import draw_curves
 from gearctl.plots.style import axes, tidy
 
 _OTHER = {
@@ -59,34 +59,6 @@ def period_classes(result) -> tuple[np.ndarray, list[tuple[str, str]]]:
     return codes, classes
 
 
-def _curves(ax: Axes, result) -> None:
-    """Draw the map's LP and PD curves."""
-    seen = set()
-    for c in result.curves:
-        colour, mark, label = _CURVE_STYLE.get(c.type, ("k", ".-", c.type))
-        pts = np.asarray(c.points, float).reshape(-1, 2)
-        ax.plot(
-            pts[:, 0],
-            pts[:, 1],
-            mark,
-            color="white",
-            ms=5,
-            lw=3.0,
-            zorder=3,
-        )
-        ax.plot(
-            pts[:, 0],
-            pts[:, 1],
-            mark,
-            color=colour,
-            ms=3,
-            lw=1.4,
-            zorder=4,
-            label=None if c.type in seen else label,
-        )
-        seen.add(c.type)
-
-
 def _frame(ax: Axes, result, title: str) -> None:
     x, y = result.values, result.values2
     dx = (x.max() - x.min()) / (2 * (x.size - 1))
@@ -126,7 +98,7 @@ def map_period_plot(result, ax: Axes | None = None) -> Figure:
         vmax=len(classes) - 0.5,
         rasterized=True,
     )
-    _curves(ax, result)
+    draw_curves(ax, result.curves, lw=1.4, halo=True)
     _frame(ax, result, "period of the response")
     total = codes.size
     handles = [
@@ -174,7 +146,7 @@ def map_lyapunov_plot(result, ax: Axes | None = None) -> Figure:
         rasterized=True,
     )
     fig.colorbar(mesh, ax=ax, label="largest Lyapunov exponent")
-    _curves(ax, result)
+    draw_curves(ax, result.curves, lw=1.4, halo=True)
     _frame(ax, result, "largest Lyapunov exponent")
     if result.curves:
         ax.legend(loc="upper right", fontsize=7)
