@@ -6,6 +6,31 @@ def named(names, values, digits=10):
     return ", ".join(f"{n}={v:.{digits}g}" for n, v in zip(names, values))
 
 
+def character_grid(rows, row_values, column_name, column_values):
+    """Lines drawing a grid of one character per cell, its last row on top, with the axes.
+
+    Parameters
+    ----------
+    rows : sequence of str
+        One string per row (the first is the bottom row), one character per column.
+    row_values : sequence of float
+        The value of each row, printed at its left.
+    column_name : str
+        The variable along the rows.
+    column_values : sequence of float
+        Its values (the first and last are printed under the grid).
+
+    Returns
+    -------
+    list of str
+        The lines.
+    """
+    lines = [f"  {v:10.5g} |{row}" for v, row in zip(row_values[::-1], rows[::-1])]
+    lines.append(f"  {'':10} +{'-' * len(column_values)}")
+    lines.append(f"  {'':10}  {column_name} {column_values[0]:g} .. {column_values[-1]:g}")
+    return lines
+
+
 def models(models):
     lines = []
     for m in models:

@@ -38,7 +38,7 @@ MAP_COLUMNS = 100
 
 def _text(model, r) -> str:
     """The attractors as a table, and the labels as characters when the grid is narrow."""
-    from gearctl.cli.text import named
+    from gearctl.cli.text import character_grid, named
 
     (n1, v1), (n2, v2) = r.grid
     lines = [
@@ -64,11 +64,8 @@ def _text(model, r) -> str:
         )
     if v1.size <= MAP_COLUMNS:
         lines.append(f"  cells ({n2} down the rows, the largest on top; {n1} along them):")
-        for row in range(v2.size - 1, -1, -1):
-            marks = "".join(_mark(k) if k >= 0 else "." for k in r.labels[row])
-            lines.append(f"  {v2[row]:10.5g} |{marks}")
-        lines.append(f"  {'':10} +{'-' * v1.size}")
-        lines.append(f"  {'':10}  {n1} {v1[0]:g} .. {v1[-1]:g}")
+        rows = ["".join(_mark(k) if k >= 0 else "." for k in row) for row in r.labels]
+        lines += character_grid(rows, v2, n1, v1)
     return "\n".join(lines)
 
 

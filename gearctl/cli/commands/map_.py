@@ -28,6 +28,8 @@ _KEYS = (
 
 def _text(model, m) -> str:
     """The map as text: one character per cell (rows over values2, the largest on top)."""
+    from gearctl.cli.text import character_grid
+
     symbols = {"chaotic": "C", "quasi-periodic": "Q", "long-period": ".", "failed": "!"}
     lines = [
         f"{model.name}: {m.param} x {m.param2} map, {m.values.size} x {m.values2.size} cells, "
@@ -36,14 +38,14 @@ def _text(model, m) -> str:
         "  legend: 1-9 period, + period 10..32, C chaotic, Q quasi-periodic, "
         ". no period up to the limit, ! failed",
     ]
-    for j in range(m.values2.size - 1, -1, -1):
-        row = "".join(
+    rows = [
+        "".join(
             (str(p) if p < 10 else "+") if p > 0 else symbols.get(str(k), "!")
             for p, k in zip(m.period[j], m.kind[j])
         )
-        lines.append(f"  {m.values2[j]:10.5g} |{row}")
-    lines.append(f"  {'':10} +{'-' * m.values.size}")
-    lines.append(f"  {'':10}  {m.param} {m.values[0]:g} .. {m.values[-1]:g}")
+        for j in range(m.values2.size)
+    ]
+    lines += character_grid(rows, m.values2, m.param, m.values)
     for c in m.curves:
         lines.append(f"  {c.type} curve: {len(c.points)} points")
     if m.curves_message not in ("", "ok"):
