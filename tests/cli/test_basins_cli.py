@@ -5,13 +5,12 @@ import json
 
 import numpy as np
 import pytest
-from conftest import wang_rhs
+from conftest import json_output, run, wang_rhs
 from matplotlib.image import imread
 from scipy.integrate import solve_ivp
 
 import gearctl
 from gearctl import plots
-from gearctl.cli import main
 
 # wang2017 between its two folds: two stable period-1 responses (the brief's example point)
 POINT = {"Omega": 0.7, "eps": 0.2, "Fm": 0.1, "Fah": 0.1, "zeta": 0.05}
@@ -19,12 +18,6 @@ SETS = [a for k, v in POINT.items() for a in ("--set", f"{k}={v}")]
 GRID = ["--grid", "x=-3:3:9", "--grid", "v=-3:3:7"]
 RUN = ["--transient", "100", "--periods", "16"]
 ARGV = ["basins", "wang2017", *SETS, *GRID, *RUN]
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")
@@ -38,14 +31,7 @@ def api(wang):
 def cli(tmp_path_factory):
     """``gearctl basins ... --json --out DIR`` (two threads): the JSON and the folder."""
     folder = tmp_path_factory.mktemp("basins")
-    import contextlib
-    import io
-
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = main([*ARGV, "--workers", "2", "--json", "--out", str(folder)])
-    assert code == 0
-    return json.loads(buf.getvalue()), folder
+    return json_output([*ARGV, "--workers", "2", "--json", "--out", str(folder)]), folder
 
 
 def test_json_fields_and_shapes(cli):

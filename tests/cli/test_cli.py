@@ -6,15 +6,9 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import run
 
 import gearctl
-from gearctl.cli import main
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_version_is_light():

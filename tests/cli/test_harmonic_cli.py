@@ -6,42 +6,22 @@ import json
 
 import numpy as np
 import pytest
+from conftest import json_output, run
 
 import gearctl
-from gearctl.cli import main
 
 RANGE = ["--param", "Omega", "--values", "2.5:1.7"]  # through wang2017's upper PD at 1.92195
 H = 12
 
 
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 @pytest.fixture(scope="module")
 def harmonic_json():
-    import contextlib
-    import io
-
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = main(["harmonic", "wang2017", *RANGE, "--harmonics", str(H), "--json"])
-    assert code == 0
-    return json.loads(buf.getvalue())
+    return json_output(["harmonic", "wang2017", *RANGE, "--harmonics", str(H), "--json"])
 
 
 @pytest.fixture(scope="module")
 def continue_json():
-    import contextlib
-    import io
-
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = main(["continue", "wang2017", *RANGE, "--json"])
-    assert code == 0
-    return json.loads(buf.getvalue())
+    return json_output(["continue", "wang2017", *RANGE, "--json"])
 
 
 POINT_KEYS = {"value", "x_max", "x_min", "stable", "multipliers"}

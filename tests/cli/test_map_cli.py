@@ -5,10 +5,10 @@ import json
 
 import numpy as np
 import pytest
+from conftest import json_output, run
 from matplotlib.image import imread
 
 import gearctl
-from gearctl.cli import main
 from gearctl.global_dynamics import map_curves
 
 OMEGA, FM = np.linspace(0.5, 2.5, 5), np.linspace(0.05, 0.15, 3)
@@ -16,12 +16,6 @@ RUN = ["--transient", "300", "--periods", "64", "--steps", "64"]
 ARGV = ["map", "wang2017", "--param", "Omega", "--values", "0.5:2.5:5"]
 ARGV += ["--param2", "Fm", "--values2", "0.05:0.15:3", *RUN]
 OPTIONS = {"transient": 300, "periods": 64, "steps_per_period": 64}
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")
@@ -33,15 +27,8 @@ def api(wang):
 @pytest.fixture(scope="module")
 def cli(tmp_path_factory):
     """``gearctl map ... --json --out DIR`` (two threads): the JSON and the folder."""
-    import contextlib
-    import io
-
     folder = tmp_path_factory.mktemp("map")
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = main([*ARGV, "--workers", "2", "--json", "--out", str(folder)])
-    assert code == 0
-    return json.loads(buf.getvalue()), folder
+    return json_output([*ARGV, "--workers", "2", "--json", "--out", str(folder)]), folder
 
 
 def test_json_fields_and_shapes(cli):

@@ -6,9 +6,9 @@ import time
 
 import numpy as np
 import pytest
+from conftest import run
 from variational import flow
 
-from gearctl.cli import main
 from gearctl.orbits import find_orbit
 
 # Wang et al. 2017's pair between the two folds of its period-1 branch (Omega = 0.652 and
@@ -16,12 +16,6 @@ from gearctl.orbits import find_orbit
 FOLDS = {"Omega": 0.7, "eps": 0.2, "Fm": 0.1, "Fah": 0.1, "zeta": 0.05}
 SETS = [a for k, v in FOLDS.items() for a in ("--set", f"{k}={v}")]
 SADDLE_GUESS = [1.2, 0.2]
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")
